@@ -1,0 +1,104 @@
+"""Scene generation throughput: frames per second and the cost split against the raw Embree cast.
+
+For each resolution, times the stages of every frame of one default 50 x 50 x 8 m sequence:
+scene update (goods and obstacles at time t), meshing (boxes -> triangles), Embree scene build,
+the cast through whgen's caster, and the shard write (HDF5, gzip) per frame; and, in the same
+run, the bare ``embreex`` cast of exactly the same rays on exactly the same scene. Prints the
+ratio total / raw cast (machines here are shared and noisy: compare ratios, not seconds).
+
+    python bench/bench_scenes.py [--frames 200] [--resolutions 128 256]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from raytrace import EmbreeCaster
+from raytrace.rays import check_rays
+from warehouse_gen.config import DatasetConfig, RenderConfig, SequenceConfig, StorageConfig
+from warehouse_gen.depth import RAY_START_ABOVE_M, depth_mesh, down_rays
+from warehouse_gen.generate import ShardTask, build_scene_shard
+from warehouse_gen.pipeline import dataset_attrs
+from warehouse_gen.sequence import sequence_spec
+
+
+def bench(resolution: int, frames: int) -> dict:
+    config = DatasetConfig(
+        render=RenderConfig(resolution=resolution),
+        storage=StorageConfig(samples_per_shard=frames),
+        sequences=SequenceConfig(scenes=1, frames=frames, test_fraction=0.0),
+    )
+    spec = sequence_spec(config, 0)
+    grid = config.grid_spec()
+    start_z = config.room.height_m + RAY_START_ABOVE_M
+    origins, directions = down_rays(grid, start_z)
+    t = dict.fromkeys(("scene", "mesh", "build", "cast", "raw"), 0.0)
+    for frame in range(frames):
+        t0 = time.perf_counter()
+        scene = spec.scene_at(spec.time_s(frame))
+        t1 = time.perf_counter()
+        mesh = depth_mesh(scene)
+        t2 = time.perf_counter()
+        caster = EmbreeCaster(mesh)
+        caster.raw_first_hit(*caster.prepare(*check_rays(origins[:1], directions[:1])))  # commit
+        t3 = time.perf_counter()
+        hits = caster.first_hit(origins, directions)
+        t4 = time.perf_counter()
+        raw_in = caster.prepare(*check_rays(origins, directions))
+        t5 = time.perf_counter()
+        raw = caster.raw_first_hit(*raw_in)
+        t6 = time.perf_counter()
+        assert np.array_equal(raw["primID"], hits.triangle)
+        t["scene"] += t1 - t0
+        t["mesh"] += t2 - t1
+        t["build"] += t3 - t2
+        t["cast"] += t4 - t3
+        t["raw"] += t6 - t5
+    # The write: one whole shard of the same frames (generation included), minus what was timed.
+    with tempfile.TemporaryDirectory() as tmp:
+        attrs = dataset_attrs(config, "bench")
+        task = ShardTask("train", 0, 1, 0, frames)
+        w0 = time.perf_counter()
+        rec = build_scene_shard(config, task, tmp, attrs)
+        w1 = time.perf_counter()
+        shard_bytes = (Path(tmp) / rec.file).stat().st_size
+    end_to_end = (w1 - w0) / frames
+    per = {k: v / frames for k, v in t.items()}
+    write = max(end_to_end - (per["scene"] + per["mesh"] + per["build"] + per["cast"]), 0.0)
+    return {
+        "resolution": resolution,
+        "triangles": mesh.n_triangles,
+        "per_frame_ms": {k: 1e3 * v for k, v in per.items()} | {"write": 1e3 * write},
+        "end_to_end_ms": 1e3 * end_to_end,
+        "frames_per_s": 1.0 / end_to_end,
+        "ratio_total_to_raw_cast": end_to_end / per["raw"],
+        "kib_per_frame": shard_bytes / frames / 1024,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=200)
+    ap.add_argument("--resolutions", type=int, nargs="+", default=[128, 256])
+    args = ap.parse_args()
+    print(f"whgen scene benchmark: {args.frames} frames of the default warehouse, one process")
+    print(
+        "res  tris   scene  mesh  build  cast  (raw)  write | ms/frame  frames/s  total/raw  KiB/frame"
+    )
+    for res in args.resolutions:
+        r = bench(res, args.frames)
+        p = r["per_frame_ms"]
+        print(
+            f"{res:<4} {r['triangles']:<6} {p['scene']:5.2f} {p['mesh']:5.2f} {p['build']:6.2f} "
+            f"{p['cast']:5.2f} ({p['raw']:5.2f}) {p['write']:5.2f} | {r['end_to_end_ms']:8.2f} "
+            f"{r['frames_per_s']:9.1f} {r['ratio_total_to_raw_cast']:9.2f} {r['kib_per_frame']:9.1f}"
+        )
+
+
+if __name__ == "__main__":
+    main()

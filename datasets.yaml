@@ -1,0 +1,45 @@
+# whgen dataset presets.
+#
+# Every preset is a partial DatasetConfig (warehouse_gen/config.py): keys left out take the
+# defaults, which describe the MapViT paper's 50 m x 50 m x 8 m warehouse (8 rows of
+# back-to-back steel racks, 2 x 7 bays, 4 levels, 3.5 m aisles, a 4 m central cross corridor,
+# goods of cardboard/wood/metal whose fill follows a 60 s sinusoid, people, AGVs and forklifts).
+# Override any key on the command line: `whgen scenes --preset quickstart racks.rows=6`.
+# `whgen presets` lists these with their descriptions. Loaded with yaml.safe_load only.
+
+presets:
+  quickstart:
+    description: "300 frames at 128 px (5 scenes x 2 variants x 30 frames); seconds on a laptop"
+    seed: 0
+    sequences: {scenes: 5, frames: 30, dt_s: 1.0, test_fraction: 0.2}
+    augment: {variants: 1}
+    render: {resolution: 128, dtype: float16}
+    storage: {samples_per_shard: 60}
+
+  mapvit-stage1:
+    description: "paper stage 1: 10k linked frames (50 sequences x 200 frames, 1 s apart), 9:1 split by sequence"
+    seed: 1
+    sequences: {scenes: 50, frames: 200, dt_s: 1.0, test_fraction: 0.1}
+    goods: {noise_std: 0.01}
+    render: {resolution: 128, dtype: float16}
+    storage: {samples_per_shard: 500}
+
+  mapvit-stage2: &stage2
+    description: "paper stage 2: 1k independent scenes (one frame each) to be labelled, 9:1 split"
+    seed: 2
+    sequences: {scenes: 1000, frames: 1, test_fraction: 0.1}
+    render: {resolution: 128, dtype: float16}
+    storage: {samples_per_shard: 100}
+
+  mapvit-ood:
+    <<: *stage2
+    description: "paper OOD test: like mapvit-stage2 (other scenes) with every rack in areas 1 and 4 removed"
+    seed: 3
+    ood: {remove_racks_in: [area1, area4]}
+
+  fewshot:
+    description: "transfer experiments: 60 independent scenes (50 train + 10 test), as in the paper's 50-sample runs"
+    seed: 4
+    sequences: {scenes: 60, frames: 1, test_fraction: 0.166667}
+    render: {resolution: 128, dtype: float16}
+    storage: {samples_per_shard: 60}

@@ -1,0 +1,152 @@
+"""Tier 4 (library side): shards, manifest, determinism, resume, refusal to overwrite."""
+
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from warehouse_gen.depth import render_depth
+from warehouse_gen.errors import DatasetExistsError
+from warehouse_gen.generate import make_sample, plan_shards
+from warehouse_gen.manifest import JOURNAL, MANIFEST
+from warehouse_gen.pipeline import generate_dataset
+from warehouse_gen.storage import read_scenes, sha256_file
+
+from .conftest import tiny_config
+
+
+def arrays(directory):
+    """Every dataset of every shard, by (file, dataset name)."""
+    out = {}
+    for path in sorted(directory.glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            names = []
+
+            def collect(name, obj, names=names):
+                if isinstance(obj, h5py.Dataset):
+                    names.append(name)
+
+            f.visititems(collect)
+            out.update({(path.name, n): f[n][...] for n in names})
+    return out
+
+
+def test_manifest_and_shard_contents(tmp_path, tiny):
+    m = generate_dataset(tiny, tmp_path / "ds", preset="tiny")
+    ds = tmp_path / "ds"
+    assert [s["file"] for s in m["shards"]] == [t.file for t in plan_shards(tiny)]
+    assert m["n_samples"] == 24 and m["splits"]["train"]["samples"] == 16
+    assert m["splits"]["test"]["sequences"] == 2  # one base scene and its variant
+    for rec in m["shards"]:
+        path = ds / rec["file"]
+        assert path.stat().st_size == rec["bytes"] and sha256_file(path) == rec["sha256"]
+    assert not (ds / JOURNAL).exists() and not list(ds.glob("*.tmp"))
+    on_disk = json.loads((ds / MANIFEST).read_text())
+    assert on_disk["config"]["racks"]["rows"] == 2 and on_disk["root_seed"] == 7
+    with h5py.File(ds / "train-00000-of-00004.h5", "r") as f:
+        assert f["depth"].shape == (5, 32, 32) and f["depth"].dtype == np.float32
+        assert f["depth"].chunks == (1, 32, 32) and f["depth"].fletcher32
+        assert f["depth"].compression == "gzip" and f["depth"].shuffle
+        assert f["frame_index"][...].tolist() == [0, 1, 2, 3, 0]
+        assert f["sequence_id"][...].tolist() == [0, 0, 0, 0, 1]
+        assert f["geometry/boxes"].shape[1:] == (2, 3)
+        assert json.loads(f.attrs["config_json"])["seed"] == 7
+        assert json.loads(f.attrs["grid_json"])["nx"] == 32
+        depth = f["depth"][...]
+        assert 0 <= depth.min() and depth.max() <= 1
+        np.testing.assert_allclose(np.diff(f["time_s"][:4]), tiny.sequences.dt_s)
+
+
+def test_round_trip_rebuilds_the_exact_scene(tmp_path, tiny):
+    generate_dataset(tiny, tmp_path)
+    path = tmp_path / "test-00001-of-00002.h5"
+    with h5py.File(path, "r") as f:
+        stored = f["depth"][...]
+        index = f["sample_index"][...]
+    for j, scene in enumerate(read_scenes(path)):
+        np.testing.assert_array_equal(render_depth(scene, tiny.grid_spec()), stored[j])
+        _, _, direct, _ = make_sample(tiny, int(index[j]))
+        np.testing.assert_array_equal(direct.boxes, scene.boxes)
+
+
+def test_bytes_do_not_depend_on_worker_count(tmp_path, tiny):
+    a = generate_dataset(tiny, tmp_path / "w1", workers=1)
+    b = generate_dataset(tiny, tmp_path / "w2", workers=2)
+    assert [s["sha256"] for s in a["shards"]] == [s["sha256"] for s in b["shards"]]
+    ra, rb = arrays(tmp_path / "w1"), arrays(tmp_path / "w2")
+    assert ra.keys() == rb.keys()
+    for key in ra:
+        np.testing.assert_array_equal(ra[key], rb[key])
+
+
+def test_seed_changes_the_data(tmp_path, tiny):
+    a = generate_dataset(tiny, tmp_path / "a")
+    b = generate_dataset(tiny_config(seed=8), tmp_path / "b")
+    assert a["shards"][0]["sha256"] != b["shards"][0]["sha256"]
+
+
+def test_resume_rebuilds_only_the_deleted_shard(tmp_path, tiny):
+    first = generate_dataset(tiny, tmp_path)
+    victim = tmp_path / first["shards"][2]["file"]
+    victim.unlink()
+    (tmp_path / "test-00000-of-00002.h5.tmp").write_bytes(b"half a shard")
+    plan = {}
+    built = []
+    again = generate_dataset(tiny, tmp_path, on_plan=lambda total, todo: plan.update(total=total, todo=todo),
+                             on_shard=lambda rec: built.append(rec.file))  # fmt: skip
+    assert plan == {"total": 6, "todo": 1} and built == [victim.name]
+    assert again == first
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_an_interrupted_run_resumes_from_its_journal(tmp_path, tiny):
+    class Stop(Exception):
+        pass
+
+    built = []
+
+    def stop_after_two(rec):
+        built.append(rec.file)
+        if len(built) == 2:
+            raise Stop
+
+    with pytest.raises(Stop):
+        generate_dataset(tiny, tmp_path, on_shard=stop_after_two)
+    assert not (tmp_path / MANIFEST).exists() and (tmp_path / JOURNAL).exists()
+    plan = {}
+    m = generate_dataset(tiny, tmp_path, on_plan=lambda total, todo: plan.update(todo=todo))
+    assert plan["todo"] == 4
+    fresh = generate_dataset(tiny, tmp_path / "fresh")
+    assert m["shards"] == fresh["shards"]
+
+
+def test_a_corrupted_shard_is_rebuilt_on_rerun(tmp_path, tiny):
+    m = generate_dataset(tiny, tmp_path)
+    path = tmp_path / m["shards"][0]["file"]
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    plan = {}
+    again = generate_dataset(tiny, tmp_path, on_plan=lambda total, todo: plan.update(todo=todo))
+    assert plan["todo"] == 1 and again == m
+
+
+def test_refuses_to_overwrite_a_different_dataset(tmp_path, tiny):
+    generate_dataset(tiny, tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with pytest.raises(DatasetExistsError, match="--overwrite"):
+        generate_dataset(tiny_config(seed=99), tmp_path)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    m = generate_dataset(tiny_config(seed=99), tmp_path, overwrite=True)
+    assert m["root_seed"] == 99
+
+
+def test_refuses_a_foreign_non_empty_directory(tmp_path, tiny):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(DatasetExistsError, match="not empty"):
+        generate_dataset(tiny, tmp_path)
+    generate_dataset(tiny, tmp_path, overwrite=True)
+    assert (tmp_path / "notes.txt").read_text() == "mine"  # overwrite deletes only whgen files

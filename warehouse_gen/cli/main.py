@@ -1,0 +1,22 @@
+"""The ``whgen`` click group."""
+
+from __future__ import annotations
+
+import click
+
+from warehouse_gen import __version__
+
+from .info_cmd import info
+from .presets_cmd import presets
+from .scenes_cmd import scenes
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="whgen")
+def main():
+    """whgen: training data for radio-aware warehouse robots."""
+
+
+main.add_command(scenes)
+main.add_command(presets)
+main.add_command(info)

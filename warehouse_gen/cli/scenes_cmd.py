@@ -1,0 +1,65 @@
+"""``whgen scenes``: generate a dataset of warehouse scenes and depth maps."""
+
+from __future__ import annotations
+
+import click
+
+from warehouse_gen.pipeline import generate_dataset
+from warehouse_gen.presets import resolve_preset
+
+from .options import overwrite_option, presets_option, translate_errors, workers_option
+
+
+@click.command()
+@click.option(
+    "--preset", required=True, help="Preset name from datasets.yaml (see `whgen presets`)."
+)
+@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output directory.")
+@click.option(
+    "--seed",
+    type=click.IntRange(min=0, max=2**63 - 1),
+    default=None,
+    help="Root seed (overrides the preset's).",
+)
+@workers_option
+@overwrite_option
+@presets_option
+@click.argument("overrides", nargs=-1)
+@translate_errors
+def scenes(preset, out_dir, seed, workers, overwrite, presets_path, overrides):
+    """Generate scenes and depth maps into OUT.
+
+    OVERRIDES are KEY=VALUE settings on top of the preset, e.g. racks.rows=6 render.resolution=64.
+    An interrupted run resumes when started again with the same command.
+    """
+    config = resolve_preset(preset, overrides, seed=seed, path=presets_path)
+    bar = {}
+
+    def on_plan(total, todo):
+        if todo < total:
+            click.echo(f"resuming: {total - todo} of {total} shards already complete", err=True)
+        bar["bar"] = click.progressbar(
+            length=todo, label="shards", file=click.get_text_stream("stderr")
+        )
+        bar["bar"].__enter__()
+
+    def on_shard(record):
+        bar["bar"].update(1)
+
+    try:
+        manifest = generate_dataset(
+            config,
+            out_dir,
+            preset=preset,
+            workers=workers,
+            overwrite=overwrite,
+            on_plan=on_plan,
+            on_shard=on_shard,
+        )
+    finally:
+        if "bar" in bar:
+            bar["bar"].__exit__(None, None, None)
+    click.echo(
+        f"wrote {manifest['n_samples']} samples in {len(manifest['shards'])} shards to {out_dir}",
+        err=True,
+    )

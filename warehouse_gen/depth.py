@@ -1,0 +1,51 @@
+"""Top-down depth (height) maps by casting rays straight down with Embree.
+
+``depth = height of the first surface below the ray origin / room height``, in [0, 1]
+(0 = floor level), sampled at cell centres of a :class:`raytrace.GridSpec`. The ceiling is not
+part of the rendered geometry. Works for any triangle mesh (:func:`render_depth_mesh`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from raytrace import GridSpec, TriangleMesh, make_caster
+
+from .meshing import scene_to_mesh
+from .scene import Scene
+
+#: Rays start this far above the room height, so geometry touching the ceiling plane is seen.
+RAY_START_ABOVE_M = 1.0
+
+
+def down_rays(grid: GridSpec, start_z_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Origins ``(ny * nx, 3)`` at cell centres (row-major, row 0 at y_min) and ``-z`` directions."""
+    x, y = grid.cell_centers_m()
+    origins = np.stack([x.ravel(), y.ravel(), np.full(x.size, start_z_m)], axis=1)
+    directions = np.zeros_like(origins)
+    directions[:, 2] = -1.0
+    return origins, directions
+
+
+def render_depth_mesh(
+    mesh: TriangleMesh, grid: GridSpec, room_height_m: float, backend: str = "embree"
+) -> np.ndarray:
+    """Depth map of an arbitrary mesh: ``(ny, nx)`` float32 in [0, 1].
+
+    Cells whose ray hits nothing (or only geometry below z = 0) are 0.
+    """
+    start = room_height_m + RAY_START_ABOVE_M
+    origins, directions = down_rays(grid, start)
+    hits = make_caster(mesh, backend).first_hit(origins, directions)
+    height = np.where(hits.hit, start - hits.distance_m, 0.0)
+    return np.clip(height / room_height_m, 0.0, 1.0).astype(np.float32).reshape(grid.shape)
+
+
+def depth_mesh(scene: Scene) -> TriangleMesh:
+    """The triangles a depth map needs: up-facing faces of every box except the ceiling."""
+    return scene_to_mesh(scene.without_kinds("ceiling"), faces="up")
+
+
+def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.ndarray:
+    """Depth map of a warehouse scene, ``(ny, nx)`` float32 in [0, 1]."""
+    return render_depth_mesh(depth_mesh(scene), grid, scene.room_size_m[2], backend)

@@ -1,0 +1,63 @@
+"""What a dataset directory holds, from its manifest (no shard is opened)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .manifest import read_manifest
+
+
+def dataset_info(directory) -> dict:
+    """Summary of a whgen dataset: samples, shards, resolution, seed, bytes on disk, labels."""
+    directory = Path(directory)
+    m = read_manifest(directory)
+    grid = m.get("grid", {})
+    on_disk = sum(p.stat().st_size for p in directory.iterdir() if p.is_file())
+    return {
+        "directory": str(directory),
+        "kind": m.get("kind"),
+        "preset": m.get("preset"),
+        "whgen_version": m.get("whgen_version"),
+        "schema_version": m.get("schema_version"),
+        "root_seed": m.get("root_seed"),
+        "n_samples": m.get("n_samples"),
+        "frames_per_sequence": m.get("frames_per_sequence"),
+        "splits": m.get("splits", {}),
+        "n_shards": len(m.get("shards", [])),
+        "resolution": [grid.get("ny"), grid.get("nx")],
+        "cell_size_m": grid.get("cell_size_m"),
+        "depth_dtype": m.get("depth_dtype"),
+        "room_size_m": m.get("room_size_m"),
+        "bytes_on_disk": on_disk,
+        "labels": sorted(m.get("labels", {})),
+    }
+
+
+def format_info(info: dict) -> str:
+    """Human-readable multi-line summary of :func:`dataset_info`."""
+    ny, nx = info["resolution"]
+    lines = [
+        f"dataset      {info['directory']}",
+        f"preset       {info['preset'] or '-'} (seed {info['root_seed']}, whgen {info['whgen_version']})",
+        f"samples      {info['n_samples']} ({info['frames_per_sequence']} frames per sequence)",
+    ]
+    for split, s in info["splits"].items():
+        lines.append(
+            f"  {split:<10} {s['samples']} samples, {s['sequences']} sequences, {s['shards']} shards"
+        )
+    lines += [
+        f"shards       {info['n_shards']}",
+        f"resolution   {ny} x {nx} (ny x nx), {info['cell_size_m']:.4g} m cells, depth {info['depth_dtype']}",
+        f"room         {' x '.join(f'{v:g}' for v in info['room_size_m'])} m",
+        f"on disk      {_human(info['bytes_on_disk'])}",
+        f"labels       {', '.join(info['labels']) or 'none'}",
+    ]
+    return "\n".join(lines)
+
+
+def _human(n: int) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB"):
+        if n < 1024 or unit == "GiB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
+        n /= 1024
+    return f"{n} B"

@@ -1,0 +1,83 @@
+"""``manifest.json``: the commit marker of a dataset, written last and atomically."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+from .errors import ShardError
+from .storage import SCHEMA_VERSION
+
+MANIFEST = "manifest.json"
+#: Journal of finished shards of an unfinished run (one JSON object per line).
+JOURNAL = ".whgen-progress.jsonl"
+
+
+def config_digest(config_dict: dict) -> str:
+    """sha256 of the canonical JSON of a resolved config."""
+    return hashlib.sha256(json.dumps(config_dict, sort_keys=True).encode()).hexdigest()
+
+
+def write_json_atomic(path, data) -> None:
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump(data, f, indent=1, sort_keys=True)
+            f.write("\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_manifest(directory) -> dict:
+    """Load and sanity-check ``DIR/manifest.json``; raises :class:`ShardError` naming the file."""
+    path = Path(directory) / MANIFEST
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except FileNotFoundError:
+        raise ShardError(
+            f"{path}: no manifest (not a whgen dataset, or an unfinished run)"
+        ) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ShardError(f"{path}: unreadable manifest ({err})") from err
+    if not isinstance(data, dict) or data.get("schema_version") != SCHEMA_VERSION:
+        found = data.get("schema_version") if isinstance(data, dict) else None
+        raise ShardError(f"{path}: schema_version {found!r}, this whgen reads {SCHEMA_VERSION}")
+    for rec in data.get("shards", []):
+        name = rec.get("file", "") if isinstance(rec, dict) else ""
+        if not isinstance(name, str) or not name or Path(name).name != name or name.startswith("."):
+            raise ShardError(
+                f"{path}: shard entry {name!r} is not a plain file name in the dataset"
+            )
+    return data
+
+
+def read_journal(directory, digest: str) -> dict[str, dict]:
+    """Finished-shard records of an earlier run with the same config (others are ignored)."""
+    path = Path(directory) / JOURNAL
+    records = {}
+    if not path.exists():
+        return records
+    with open(path, encoding="utf-8", errors="replace") as f:
+        for line in f:
+            try:
+                rec = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # a line cut short by a kill
+            if isinstance(rec, dict) and rec.get("config_sha256") == digest and "file" in rec:
+                records[rec["file"]] = rec
+    return records
+
+
+def append_journal(directory, record: dict) -> None:
+    with open(Path(directory) / JOURNAL, "a", encoding="utf-8") as f:
+        f.write(json.dumps(record, sort_keys=True) + "\n")
+        f.flush()
+        os.fsync(f.fileno())

@@ -1,0 +1,214 @@
+"""Run a dataset: plan shards, skip finished ones, build the rest in parallel, write the manifest.
+
+Crash safety: every shard is written under a temporary name and renamed when complete; each
+finished shard is recorded (with its sha256) in a journal; the manifest is written last. A run
+started again with the same config verifies journalled shards and builds only what is missing.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+from . import __version__
+from .areas import area_rects_m
+from .config import DatasetConfig
+from .errors import DatasetExistsError, WhgenError
+from .generate import ShardTask, build_scene_shard, plan_shards, split_ranges
+from .manifest import (
+    JOURNAL,
+    MANIFEST,
+    append_journal,
+    config_digest,
+    read_journal,
+    write_json_atomic,
+)
+from .storage import SCHEMA_VERSION, TMP_SUFFIX, ShardRecord, sha256_file
+
+#: Files whgen owns in a dataset directory (what ``overwrite`` may delete).
+_OWNED = re.compile(
+    r"^(?:[a-z]+-\d{5}-of-\d{5}\.h5(?:\.tmp)?|manifest\.json(?:\.tmp)?|\.whgen-progress\.jsonl)$"
+)
+
+DEPTH_UNITS = "height above floor / room height, dimensionless in [0, 1]"
+
+
+def dataset_attrs(config: DatasetConfig, preset: str | None) -> dict:
+    """Attributes written into every scene shard (and mirrored in the manifest)."""
+    resolved = config.to_dict()
+    room = config.room
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "whgen_version": __version__,
+        "preset": preset or "",
+        "root_seed": config.seed,
+        "config_json": resolved,
+        "config_sha256": config_digest(resolved),
+        "grid_json": config.grid_spec().to_attrs(),
+        "room_size_m": [room.size_x_m, room.size_y_m, room.height_m],
+        "areas_m_json": {
+            k: v.tolist()
+            for k, v in area_rects_m(config.areas, room.size_x_m, room.size_y_m).items()
+        },
+        "units_json": {"depth": DEPTH_UNITS, "time_s": "s", "geometry/boxes": "m"},
+    }
+
+
+def _owned_files(out: Path) -> list[Path]:
+    return [p for p in out.iterdir() if _OWNED.match(p.name)] if out.is_dir() else []
+
+
+def prepare_output(out: Path, digest: str, overwrite: bool) -> dict[str, dict]:
+    """Check the output directory; return journal records usable for resuming.
+
+    Refuses (``DatasetExistsError``) to touch a directory holding other data unless
+    ``overwrite``; with ``overwrite`` only whgen's own files are deleted.
+    """
+    if out.exists() and not out.is_dir():
+        raise DatasetExistsError(f"{out}: exists and is not a directory")
+    if not out.exists():
+        return {}
+    if overwrite:
+        return {}
+    manifest = out / MANIFEST
+    if manifest.exists():
+        import json
+
+        try:
+            old = json.loads(manifest.read_text(encoding="utf-8"))
+            same = old.get("config_sha256") == digest
+        except (OSError, ValueError, AttributeError):
+            same = False
+        if not same:
+            raise DatasetExistsError(
+                f"{out}: holds a different whgen dataset; pass --overwrite to replace it"
+            )
+        return {r["file"]: dict(r, config_sha256=digest) for r in old.get("shards", [])}
+    journal = read_journal(out, digest)
+    if journal:
+        return journal
+    others = [p for p in out.iterdir() if not p.name.endswith(TMP_SUFFIX)]
+    if others:
+        raise DatasetExistsError(
+            f"{out}: is not empty and holds no resumable run of this config "
+            f"({len(others)} entries, e.g. {others[0].name}); pass --overwrite or choose another --out"
+        )
+    return {}
+
+
+def _verified(out: Path, tasks: list[ShardTask], journal: dict) -> dict[str, ShardRecord]:
+    done = {}
+    for task in tasks:
+        rec = journal.get(task.file)
+        path = out / task.file
+        if rec is None or not path.is_file() or path.stat().st_size != rec.get("bytes"):
+            continue
+        if sha256_file(path) == rec.get("sha256"):
+            done[task.file] = ShardRecord(
+                task.file,
+                task.split,
+                task.stop - task.start,
+                task.start,
+                rec["bytes"],
+                rec["sha256"],
+            )
+    return done
+
+
+def generate_dataset(
+    config: DatasetConfig,
+    out_dir,
+    *,
+    preset: str | None = None,
+    workers: int = 1,
+    overwrite: bool = False,
+    on_plan: Callable[[int, int], None] | None = None,
+    on_shard: Callable[[ShardRecord], None] | None = None,
+) -> dict:
+    """Generate the scene dataset of ``config`` into ``out_dir``; returns the manifest.
+
+    Parameters
+    ----------
+    workers : int
+        joblib worker processes (1 runs in this process). Output bytes do not depend on it.
+    overwrite : bool
+        Replace a different dataset in ``out_dir`` (only whgen's own files are deleted).
+    on_plan : callable(total_shards, shards_to_build), optional
+    on_shard : callable(ShardRecord), optional
+        Called in the parent process as each shard finishes (progress bars).
+    """
+    if workers < 1:
+        raise WhgenError(f"workers must be >= 1, got {workers}")
+    out = Path(out_dir)
+    attrs = dataset_attrs(config, preset)
+    digest = attrs["config_sha256"]
+    journal = prepare_output(out, digest, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise WhgenError(f"{out}: directory is not writable")
+    if overwrite:
+        for p in _owned_files(out):
+            p.unlink()
+    for p in out.glob(f"*{TMP_SUFFIX}"):
+        if _OWNED.match(p.name):
+            p.unlink()  # half-written files of a killed run
+    tasks = plan_shards(config)
+    done = _verified(out, tasks, journal)
+    todo = [t for t in tasks if t.file not in done]
+    if on_plan:
+        on_plan(len(tasks), len(todo))
+    if todo and (out / MANIFEST).exists():
+        (out / MANIFEST).unlink()  # the dataset is no longer complete until rebuilt
+    for rec in _run(config, todo, out, attrs, workers):
+        done[rec.file] = rec
+        append_journal(out, dict(rec.to_dict(), config_sha256=digest))
+        if on_shard:
+            on_shard(rec)
+    manifest = _manifest(config, attrs, [done[t.file] for t in tasks])
+    write_json_atomic(out / MANIFEST, manifest)
+    (out / JOURNAL).unlink(missing_ok=True)
+    return manifest
+
+
+def _run(config, todo, out, attrs, workers):
+    if not todo:
+        return
+    if workers == 1 or len(todo) == 1:
+        for task in todo:
+            yield build_scene_shard(config, task, out, attrs)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=min(workers, len(todo)), return_as="generator_unordered")
+    yield from parallel(delayed(build_scene_shard)(config, t, out, attrs) for t in todo)
+
+
+def _manifest(config: DatasetConfig, attrs: dict, records: list[ShardRecord]) -> dict:
+    splits = {}
+    for split, (start, stop) in split_ranges(config).items():
+        n = stop - start
+        splits[split] = {
+            "samples": n,
+            "sequences": n // config.sequences.frames,
+            "shards": sum(1 for r in records if r.split == split),
+        }
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "whgen_version": attrs["whgen_version"],
+        "kind": "whgen-scenes",
+        "preset": attrs["preset"],
+        "root_seed": config.seed,
+        "config": attrs["config_json"],
+        "config_sha256": attrs["config_sha256"],
+        "grid": attrs["grid_json"],
+        "room_size_m": attrs["room_size_m"],
+        "areas_m": attrs["areas_m_json"],
+        "depth_dtype": config.render.dtype,
+        "frames_per_sequence": config.sequences.frames,
+        "n_samples": config.n_samples,
+        "splits": splits,
+        "shards": [r.to_dict() for r in records],
+        "labels": {},
+    }

@@ -1,0 +1,38 @@
+"""Every random draw in whgen comes from a Generator derived here from the root seed.
+
+Streams are separated by the first element of the SeedSequence spawn key, so that adding a new
+kind of draw never shifts existing ones. Nothing depends on worker count or scheduling order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Spawn-key streams; the numbers are part of the reproducibility contract.
+STREAM_SCENE = 0  # base scene b: layout draws, goods phases and materials, obstacles
+STREAM_VARIANT = 1  # augmentation variant v of base scene b
+STREAM_SAMPLE = 2  # per-frame draws of global sample i (fill noise)
+
+
+def seed_sequence(root_seed: int, *key: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(int(root_seed), spawn_key=tuple(int(k) for k in key))
+
+
+def scene_rng(root_seed: int, base: int) -> np.random.Generator:
+    """Generator of base scene ``base``."""
+    return np.random.default_rng(seed_sequence(root_seed, STREAM_SCENE, base))
+
+
+def variant_rng(root_seed: int, base: int, variant: int) -> np.random.Generator:
+    """Generator of augmentation variant ``variant`` (>= 1) of base scene ``base``."""
+    return np.random.default_rng(seed_sequence(root_seed, STREAM_VARIANT, base, variant))
+
+
+def sample_rng(root_seed: int, sample_index: int) -> np.random.Generator:
+    """Generator of the per-frame draws of global sample ``sample_index``."""
+    return np.random.default_rng(seed_sequence(root_seed, STREAM_SAMPLE, sample_index))
+
+
+def sample_seed(root_seed: int, sample_index: int) -> np.uint64:
+    """The 64-bit seed word recorded with each sample (first state word of its SeedSequence)."""
+    return seed_sequence(root_seed, STREAM_SAMPLE, sample_index).generate_state(1, np.uint64)[0]

@@ -1,0 +1,155 @@
+"""Scene shards: one HDF5 file per unit of work, written atomically.
+
+A shard holds ``N`` samples: per-sample arrays with leading axis ``N`` (depth maps and metadata)
+and the scene geometry of every sample in ``geometry/`` (boxes of all samples back to back,
+addressed by ``box_offset`` / ``box_count``). Only HDF5 built-in filters are used, so any HDF5
+reader can open the files. No pickled objects anywhere.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ShardError
+from .scene import KINDS, MATERIALS, Scene
+
+#: Version of the on-disk layout (shards and manifest). Bump on any incompatible change.
+SCHEMA_VERSION = 1
+
+#: Per-sample datasets every scene shard has (besides ``depth``).
+SAMPLE_FIELDS = {
+    "sample_index": np.int64,
+    "sequence_id": np.int64,
+    "base_scene": np.int64,
+    "variant": np.int32,
+    "frame_index": np.int32,
+    "time_s": np.float64,
+    "seed": np.uint64,
+    "box_offset": np.int64,
+    "box_count": np.int64,
+}
+
+#: Boxes per HDF5 chunk in ``geometry/``.
+GEOMETRY_CHUNK = 16384
+
+TMP_SUFFIX = ".tmp"
+
+
+def shard_name(split: str, index: int, count: int) -> str:
+    """``<split>-<NNNNN>-of-<MMMMM>.h5`` (the TFDS / Hugging Face convention)."""
+    return f"{split}-{index:05d}-of-{count:05d}.h5"
+
+
+def sha256_file(path, block: int = 1 << 20) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(block):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class ShardRecord:
+    """What the manifest says of one shard."""
+
+    file: str
+    split: str
+    samples: int
+    first_sample: int
+    bytes: int
+    sha256: str
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _filters(storage) -> dict:
+    if storage.compression == "gzip":
+        return {
+            "compression": "gzip",
+            "compression_opts": storage.compression_level,
+            "shuffle": True,
+        }
+    if storage.compression == "lzf":
+        return {"compression": "lzf", "shuffle": True}
+    return {}
+
+
+def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict, storage) -> None:
+    """Write a complete scene shard to ``path`` atomically (``path + '.tmp'``, fsync, rename).
+
+    Parameters
+    ----------
+    depth : (N, H, W) float16 or float32
+    meta : dict of (N,) arrays, the keys of :data:`SAMPLE_FIELDS` except the box addressing
+    scenes : list of N :class:`Scene`
+    attrs : dict of JSON-able values stored as file attributes (dicts become JSON strings)
+    storage : StorageConfig
+    """
+    import h5py
+
+    path = Path(path)
+    tmp = path.with_name(path.name + TMP_SUFFIX)
+    counts = np.array([len(s) for s in scenes], dtype=np.int64)
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    boxes = np.concatenate([s.boxes for s in scenes]) if scenes else np.zeros((0, 2, 3), np.float32)
+    kind = np.concatenate([s.kind for s in scenes]) if scenes else np.zeros(0, np.uint8)
+    material = np.concatenate([s.material for s in scenes]) if scenes else np.zeros(0, np.uint8)
+    filters = _filters(storage)
+    n, h, w = depth.shape
+    try:
+        with h5py.File(tmp, "w", libver=("earliest", "v110")) as f:
+            f.create_dataset("depth", data=depth, chunks=(1, h, w), fletcher32=True, **filters)
+            for name, dtype in SAMPLE_FIELDS.items():
+                if name == "box_offset":
+                    data = offsets
+                elif name == "box_count":
+                    data = counts
+                else:
+                    data = np.asarray(meta[name], dtype=dtype)
+                f.create_dataset(name, data=data.astype(dtype), fletcher32=True)
+            g = f.create_group("geometry")
+            chunk = max(1, min(GEOMETRY_CHUNK, len(boxes)))
+            g.create_dataset("boxes", data=boxes, chunks=(chunk, 2, 3), fletcher32=True, **filters)
+            g.create_dataset("kind", data=kind, chunks=(chunk,), fletcher32=True, **filters)
+            g.create_dataset("material", data=material, chunks=(chunk,), fletcher32=True, **filters)
+            for key, value in attrs.items():
+                f.attrs[key] = (
+                    json.dumps(value, sort_keys=True) if isinstance(value, (dict, list)) else value
+                )
+            f.attrs["kinds_json"] = json.dumps(KINDS, sort_keys=True)
+            f.attrs["materials_json"] = json.dumps(MATERIALS, sort_keys=True)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_scenes(path, samples=None) -> list[Scene]:
+    """Rebuild the stored scenes of a shard (all, or the listed local sample positions)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            room = tuple(json.loads(f.attrs["room_size_m"]))
+            off = f["box_offset"][...]
+            cnt = f["box_count"][...]
+            boxes = f["geometry/boxes"][...]
+            kind = f["geometry/kind"][...]
+            material = f["geometry/material"][...]
+    except (OSError, KeyError) as err:
+        raise ShardError(f"{path}: cannot read scene geometry ({err})") from err
+    idx = range(len(off)) if samples is None else samples
+    return [
+        Scene(boxes[off[i] : off[i] + cnt[i]], kind[off[i] : off[i] + cnt[i]],
+              material[off[i] : off[i] + cnt[i]], room)
+        for i in idx
+    ]  # fmt: skip
