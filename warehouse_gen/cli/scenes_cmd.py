@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
 from warehouse_gen.pipeline import generate_dataset
@@ -38,9 +40,7 @@ def scenes(preset, out_dir, seed, workers, overwrite, presets_path, overrides):
     def on_plan(total, todo):
         if todo < total:
             click.echo(f"resuming: {total - todo} of {total} shards already complete", err=True)
-        bar["bar"] = click.progressbar(
-            length=todo, label="shards", file=click.get_text_stream("stderr")
-        )
+        bar["bar"] = click.progressbar(length=todo, label="shards", file=sys.stderr)
         bar["bar"].__enter__()
 
     def on_shard(record):
