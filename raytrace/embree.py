@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .crossings import (
+    MAX_HITS_PER_SEGMENT,
+    SELF_HIT_OFFSET_M,
+    Crossings,
+    check_segments,
+    pair_hits,
+)
 from .hits import Hits, assemble_hits
 from .mesh import TriangleMesh
 from .rays import check_rays
@@ -68,6 +75,68 @@ class EmbreeCaster:
         return assemble_hits(
             result["tfar"], result["primID"], self._face_normals, self.mesh.material
         )
+
+    def occluded(self, origins, ends) -> np.ndarray:
+        """(n,) bool: whether anything lies strictly between each origin and end point.
+
+        Surfaces within :data:`~raytrace.crossings.SELF_HIT_OFFSET_M` of either end are ignored,
+        so segments may start or end on a surface.
+        """
+        o, d, length = check_segments(origins, ends)
+        out = np.zeros(len(o), dtype=bool)
+        todo = length > 2 * SELF_HIT_OFFSET_M
+        if not self.mesh.n_triangles or not todo.any():
+            return out
+        start = o[todo] + SELF_HIT_OFFSET_M * d[todo]
+        o32, d32, t32 = self.prepare(start, d[todo], length[todo] - 2 * SELF_HIT_OFFSET_M)
+        res = self._scene.run(o32, d32, dists=t32, query="OCCLUDED")
+        out[todo] = np.asarray(res) != -1
+        return out
+
+    def crossings(self, origins, ends, stop_materials=()) -> Crossings:
+        """Every entry into and exit from a closed solid along each segment.
+
+        Casts repeatedly, stepping :data:`~raytrace.crossings.SELF_HIT_OFFSET_M` past each hit.
+
+        Parameters
+        ----------
+        origins, ends : (n, 3) float, metres
+        stop_materials : iterable of int
+            Stop following a segment at its first entry into one of these materials (an opaque
+            material: nothing behind it matters); the segment is marked ``blocked``.
+        """
+        o, d, length = check_segments(origins, ends)
+        n = len(o)
+        stop = np.isin(self.mesh.material, np.asarray(list(stop_materials), dtype=np.int16))
+        blocked = np.zeros(n, dtype=bool)
+        segs, ts, tris = [], [], []
+        t = np.zeros(n)
+        active = np.flatnonzero(length > 0) if self.mesh.n_triangles else np.zeros(0, np.int64)
+        for _ in range(MAX_HITS_PER_SEGMENT):
+            if not len(active):
+                break
+            start = o[active] + t[active, None] * d[active]
+            res = self.raw_first_hit(*self.prepare(start, d[active], length[active] - t[active]))
+            tri = res["primID"]
+            hit = tri != -1
+            active, tri = active[hit], tri[hit].astype(np.int64)
+            t_hit = t[active] + res["tfar"][hit].astype(np.float64)
+            entering_stop = stop[tri] & (
+                np.einsum("ij,ij->i", self._face_normals[tri], d[active]) < 0
+            )
+            blocked[active[entering_stop]] = True
+            keep = ~entering_stop
+            active = active[keep]
+            segs.append(active)
+            ts.append(t_hit[keep])
+            tris.append(tri[keep])
+            t[active] = t_hit[keep] + SELF_HIT_OFFSET_M
+            active = active[t[active] < length[active]]
+        cat = (lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt))  # noqa: E731
+        return pair_hits(
+            n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
+            self._face_normals, self.mesh.material, self.mesh.solid, blocked,
+        )  # fmt: skip
 
     def prepare(self, origins, directions, max_distance_m):
         """Convert checked float64 rays to the float32, shifted arrays Embree consumes."""

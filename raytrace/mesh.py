@@ -22,16 +22,27 @@ class TriangleMesh:
         Vertex indices of each triangle (counter-clockwise seen from outside).
     material : (nt,) int16
         A material id per triangle; its meaning belongs to the caller.
+    solid : (nt,) int32, optional
+        Id of the closed solid each triangle bounds (all faces of one box share an id), used to
+        pair entries and exits in :meth:`~raytrace.embree.EmbreeCaster.crossings`.
+        Defaults to ``-1`` (open surfaces: no interior).
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     material: np.ndarray
+    solid: np.ndarray | None = None
 
     def __post_init__(self):
         v = np.ascontiguousarray(self.vertices, dtype=np.float32)
         f = np.ascontiguousarray(self.faces, dtype=np.int32)
         m = np.ascontiguousarray(self.material, dtype=np.int16)
+        if self.solid is None:
+            s = np.full(len(f), -1, dtype=np.int32)
+        else:
+            s = np.ascontiguousarray(self.solid, dtype=np.int32)
+        if s.shape != (len(f),):
+            raise MeshError(f"solid must have shape ({len(f)},), got {s.shape}")
         if v.ndim != 2 or v.shape[1] != 3:
             raise MeshError(f"vertices must have shape (nv, 3), got {v.shape}")
         if f.ndim != 2 or f.shape[1] != 3:
@@ -45,6 +56,7 @@ class TriangleMesh:
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "material", m)
+        object.__setattr__(self, "solid", s)
 
     @property
     def n_triangles(self) -> int:
@@ -67,7 +79,8 @@ class TriangleMesh:
         ``mesh.face_attributes["material"]`` or zeros."""
         if material is None:
             material = mesh.face_attributes.get("material", np.zeros(len(mesh.faces)))
-        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(material))
+        solid = mesh.face_attributes.get("solid")
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(material), solid)
 
     def to_trimesh(self):
         """A :class:`trimesh.Trimesh` (unprocessed) with ``face_attributes["material"]``."""
@@ -76,6 +89,6 @@ class TriangleMesh:
         return trimesh.Trimesh(
             vertices=self.vertices,
             faces=self.faces,
-            face_attributes={"material": self.material},
+            face_attributes={"material": self.material, "solid": self.solid},
             process=False,
         )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .crossings import SELF_HIT_OFFSET_M, Crossings, check_segments, pair_hits
 from .hits import NO_HIT, Hits, assemble_hits
 from .mesh import TriangleMesh
 from .rays import check_rays
@@ -18,6 +19,21 @@ _BARY_EPS = 1e-12
 
 #: Determinant below which a ray is treated as parallel to a triangle's plane.
 _PARALLEL_EPS = 1e-15
+
+
+#: Hits on one solid closer than this along a ray are one crossing of a shared edge.
+_DUPLICATE_T = 1e-9
+
+
+def _drop_edge_duplicates(ray, t, tri, solid):
+    """A ray through an edge shared by two triangles of one solid hits both (the inclusive test):
+    keep one hit per (ray, solid, distance), as Embree's watertight test does."""
+    order = np.lexsort((t, solid[tri], ray))
+    ray, t, tri = ray[order], t[order], tri[order]
+    dup = np.zeros(len(ray), dtype=bool)
+    dup[1:] = (ray[1:] == ray[:-1]) & (solid[tri][1:] == solid[tri][:-1]) & (np.diff(t) < _DUPLICATE_T)
+    dup &= solid[tri] >= 0
+    return ray[~dup], tri[~dup]
 
 
 class NumpyCaster:
@@ -54,7 +70,53 @@ class NumpyCaster:
                 best_t[sl], best_id[sl] = t, idx
         return assemble_hits(best_t, best_id, self._face_normals, self.mesh.material)
 
-    def _cast_block(self, o, d, tmax):
+    def occluded(self, origins, ends) -> np.ndarray:
+        """(n,) bool; see :meth:`EmbreeCaster.occluded`."""
+        o, d, length = check_segments(origins, ends)
+        out = np.zeros(len(o), dtype=bool)
+        for start in range(0, len(o), self._chunk):
+            sl = slice(start, start + self._chunk)
+            t, _ = self._all_hits(o[sl], d[sl])
+            inside = (t > SELF_HIT_OFFSET_M) & (t < length[sl, None] - SELF_HIT_OFFSET_M)
+            out[sl] = inside.any(axis=1)
+        return out
+
+    def crossings(self, origins, ends, stop_materials=()) -> Crossings:
+        """All intersections in one pass per block of segments; see
+        :meth:`EmbreeCaster.crossings`."""
+        o, d, length = check_segments(origins, ends)
+        n = len(o)
+        stop = np.isin(self.mesh.material, np.asarray(list(stop_materials), dtype=np.int16))
+        blocked = np.zeros(n, dtype=bool)
+        segs, ts, tris = [], [], []
+        for start in range(0, n, self._chunk):
+            sl = slice(start, start + self._chunk)
+            t, _ = self._all_hits(o[sl], d[sl])
+            t = np.where((t > 0) & (t < length[sl, None]), t, np.inf)
+            if self.mesh.n_triangles:
+                entering = np.einsum("tk,rk->rt", self._face_normals, d[sl]) < 0
+                stop_t = np.where(entering & stop[None, :], t, np.inf).min(axis=1)
+                blocked[sl] = np.isfinite(stop_t)
+                t = np.where(t < stop_t[:, None], t, np.inf)
+            r, tri = np.nonzero(np.isfinite(t))
+            r, tri = _drop_edge_duplicates(r, t[r, tri], tri, self.mesh.solid)
+            segs.append(r + start)
+            ts.append(t[r, tri])
+            tris.append(tri)
+        cat = (lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt))  # noqa: E731
+        return pair_hits(
+            n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
+            self._face_normals, self.mesh.material, self.mesh.solid, blocked,
+        )  # fmt: skip
+
+    def _all_hits(self, o, d):
+        """(rays, triangles) distances of every forward intersection (inf elsewhere)."""
+        if not self.mesh.n_triangles:
+            return np.full((len(o), 0), np.inf), None
+        t, valid = self._mt(o, d)
+        return np.where(valid, t, np.inf), valid
+
+    def _mt(self, o, d):
         # Moller & Trumbore (1997), "Fast, minimum storage ray-triangle intersection".
         p = np.cross(d[:, None, :], self._e2[None, :, :])
         det = np.einsum("tk,rtk->rt", self._e1, p)
@@ -65,15 +127,12 @@ class NumpyCaster:
         q = np.cross(s, self._e1[None, :, :])
         v = np.einsum("rk,rtk->rt", d, q) * inv
         t = np.einsum("tk,rtk->rt", self._e2, q) * inv
-        valid = (
-            ok
-            & (u >= -_BARY_EPS)
-            & (v >= -_BARY_EPS)
-            & (u + v <= 1 + _BARY_EPS)
-            & (t > 0)
-            & (t <= tmax[:, None])
-        )
-        t = np.where(valid, t, np.inf)
+        valid = ok & (u >= -_BARY_EPS) & (v >= -_BARY_EPS) & (u + v <= 1 + _BARY_EPS) & (t > 0)
+        return t, valid
+
+    def _cast_block(self, o, d, tmax):
+        t, valid = self._mt(o, d)
+        t = np.where(valid & (t <= tmax[:, None]), t, np.inf)
         idx = np.argmin(t, axis=1).astype(np.int32)
         best = t[np.arange(len(o)), idx]
         idx[~np.isfinite(best)] = NO_HIT

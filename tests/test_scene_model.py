@@ -9,7 +9,7 @@ from warehouse_gen.areas import area_mask, area_rects_m
 from warehouse_gen.config import DatasetConfig
 from warehouse_gen.depth import render_depth
 from warehouse_gen.goods import position_fill, slot_fill
-from warehouse_gen.scene import KINDS, MATERIALS
+from warehouse_gen.scene import CONTACT_GAP_M, KINDS, MATERIALS
 from warehouse_gen.sequence import sequence_spec
 
 from .conftest import tiny_config
@@ -50,7 +50,7 @@ def test_racks_are_open_frames():
     ups = scene.boxes[scene.kind == KINDS["rack_upright"]]
     size = ups[:, 1] - ups[:, 0]
     np.testing.assert_allclose(size[:, :2], 0.1, atol=1e-5)  # float32 storage
-    np.testing.assert_allclose(size[:, 2], 6.0, atol=1e-5)
+    np.testing.assert_allclose(size[:, 2], 6.0 - CONTACT_GAP_M, atol=1e-5)
 
 
 def test_everything_lies_inside_the_room():

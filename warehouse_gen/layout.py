@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import DatasetConfig
-from .scene import KINDS, MATERIALS, Scene, make_boxes
+from .scene import CONTACT_GAP_M, KINDS, MATERIALS, Scene, make_boxes
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +117,7 @@ class Layout:
         for s in range(r.sides):
             for face, inset in ((0, 0.0), (1, -u)):
                 y = frame_y[ri, s, face] + inset
-                lo_list.append(np.stack([x - u / 2, y, np.zeros_like(x)], axis=1))
+                lo_list.append(np.stack([x - u / 2, y, np.full_like(x, CONTACT_GAP_M)], axis=1))
                 hi_list.append(np.stack([x + u / 2, y + u, np.full_like(x, r.height_m)], axis=1))
         upright_lo, upright_hi = np.concatenate(lo_list), np.concatenate(hi_list)
         # Beams: per run of consecutive present bays, per level >= 1, per side, per face.
@@ -131,8 +131,8 @@ class Layout:
             for s in range(r.sides):
                 for face, inset in ((0, 0.0), (1, -d)):
                     y = frame_y[runs[:, 0], s, face] + inset
-                    xa = bx[runs[:, 1], runs[:, 2]] + u / 2
-                    xb = bx[runs[:, 1], runs[:, 3]] - u / 2
+                    xa = bx[runs[:, 1], runs[:, 2]] + u / 2 + CONTACT_GAP_M
+                    xb = bx[runs[:, 1], runs[:, 3]] - u / 2 - CONTACT_GAP_M
                     beam_lo.append(np.stack([xa, y, np.full_like(y, z0)], axis=1))
                     beam_hi.append(np.stack([xb, y + d, np.full_like(y, z1)], axis=1))
         parts_lo = [upright_lo] + beam_lo
@@ -161,7 +161,7 @@ class Layout:
         cy = (
             self.row_y0_m[:, None] + side_depth * (np.arange(r.sides) + 0.5)[None, :]
         )  # (rows, sides)
-        z0 = r.level_height_m * np.arange(r.levels)  # (levels,)
+        z0 = r.level_height_m * np.arange(r.levels) + CONTACT_GAP_M  # on the floor or beams
         shape = (r.rows, 2, r.bays, r.levels, r.sides, g.positions)
         CX = np.broadcast_to(cx[None, :, :, None, None, :], shape)
         CY = np.broadcast_to(cy[:, None, None, None, :, None], shape)

@@ -54,7 +54,7 @@ def boxes_to_mesh(boxes: np.ndarray, material: np.ndarray, faces: str = "all") -
     -------
     TriangleMesh
         ``8 M`` vertices and ``12 M`` triangles (``4 M`` and ``2 M`` for ``"up"``); triangle ``12 i + j`` belongs to box
-        ``i`` (``2 i + j`` for ``"up"``).
+        ``i`` (``2 i + j`` for ``"up"``), and ``solid`` is the box index.
     """
     if faces not in ("all", "up"):
         raise ValueError(f"faces must be 'all' or 'up', got {faces!r}")
@@ -69,7 +69,8 @@ def boxes_to_mesh(boxes: np.ndarray, material: np.ndarray, faces: str = "all") -
     vertices = corners.reshape(-1, 3)
     tri = (table[None] + per_box * np.arange(m, dtype=np.int32)[:, None, None]).reshape(-1, 3)
     mat = np.repeat(np.asarray(material, dtype=np.int16), len(table))
-    return TriangleMesh(vertices, tri, mat)
+    solid = np.repeat(np.arange(m, dtype=np.int32), len(table))
+    return TriangleMesh(vertices, tri, mat, solid)
 
 
 def scene_to_mesh(scene: Scene, faces: str = "all") -> TriangleMesh:

@@ -13,7 +13,7 @@ import numpy as np
 
 from .config import ObstaclesConfig
 from .layout import Lane
-from .scene import KINDS, MATERIALS, Scene, make_boxes
+from .scene import CONTACT_GAP_M, KINDS, MATERIALS, Scene, make_boxes
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,6 +120,6 @@ def obstacle_scene(obs: Obstacles, lanes: list[Lane], clearance_m: float, time_s
     y0 = np.where(axis == 0, across, along)
     dx = np.where(axis == 0, length, width)
     dy = np.where(axis == 0, width, length)
-    z = np.zeros_like(x0)
-    boxes = make_boxes(np.stack([x0, y0, z], 1), np.stack([x0 + dx, y0 + dy, height], 1))
+    z = np.full_like(x0, CONTACT_GAP_M)  # standing on the floor
+    boxes = make_boxes(np.stack([x0, y0, z], 1), np.stack([x0 + dx, y0 + dy, z + height], 1))
     return Scene(boxes, obs.kind, obs.material, room_size_m)

@@ -38,6 +38,12 @@ MATERIALS: dict[str, int] = {
     "human_body": 9,
 }
 
+#: Gap left between boxes that touch in reality (goods on beams or on the floor, beams against
+#: uprights, uprights and vehicles on the floor). Ray casters step 1e-4 m past each hit, so
+#: coincident faces of different solids would make entry/exit pairing ambiguous; 1 mm is
+#: invisible at any map resolution whgen uses.
+CONTACT_GAP_M = 1e-3
+
 KIND_NAMES = {v: k for k, v in KINDS.items()}
 MATERIAL_NAMES = {v: k for k, v in MATERIALS.items()}
 
