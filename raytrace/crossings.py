@@ -43,6 +43,8 @@ class Crossings:
         incidence); 1 where the segment starts inside.
     parallel : (k,) bool
         True where the exit face is parallel to the entry face (a slab crossing).
+    normal_in : (k, 3) float64
+        Unit normal of the entry face (0 where the segment starts inside).
     blocked : (n,) bool
         Per segment: the search stopped at an entry into one of ``stop_materials``; intervals
         after that point are not reported.
@@ -56,6 +58,7 @@ class Crossings:
     solid: np.ndarray
     cos_in: np.ndarray
     parallel: np.ndarray
+    normal_in: np.ndarray
     blocked: np.ndarray
     n_segments: int
 
@@ -91,7 +94,9 @@ def check_segments(origins, ends):
     return o, d, length
 
 
-def pair_hits(n, seg, t, tri, directions, lengths, face_normals, face_material, face_solid, blocked):
+def pair_hits(
+    n, seg, t, tri, directions, lengths, face_normals, face_material, face_solid, blocked
+):
     """Pair raw hits into per-solid intervals.
 
     Parameters
@@ -113,7 +118,9 @@ def pair_hits(n, seg, t, tri, directions, lengths, face_normals, face_material, 
     normal = face_normals[tri]
     entering = np.einsum("ij,ij->i", normal, directions[seg]) < 0
     order = np.lexsort((t, solid, seg))
-    seg, t, tri, solid, entering, normal = (a[order] for a in (seg, t, tri, solid, entering, normal))
+    seg, t, tri, solid, entering, normal = (
+        a[order] for a in (seg, t, tri, solid, entering, normal)
+    )
     group_start = np.ones(len(seg), dtype=bool)
     group_start[1:] = (seg[1:] != seg[:-1]) | (solid[1:] != solid[:-1])
     group_id = np.cumsum(group_start) - 1
@@ -156,6 +163,7 @@ def pair_hits(n, seg, t, tri, directions, lengths, face_normals, face_material, 
         solid=solid[first][o].astype(np.int32),
         cos_in=cos_in[o],
         parallel=parallel[o],
+        normal_in=n_in[o],
         blocked=np.asarray(blocked, dtype=bool),
         n_segments=int(n),
     )

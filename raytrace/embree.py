@@ -132,7 +132,7 @@ class EmbreeCaster:
             tris.append(tri[keep])
             t[active] = t_hit[keep] + SELF_HIT_OFFSET_M
             active = active[t[active] < length[active]]
-        cat = (lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt))  # noqa: E731
+        cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
         return pair_hits(
             n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
             self._face_normals, self.mesh.material, self.mesh.solid, blocked,

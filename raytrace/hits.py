@@ -42,14 +42,16 @@ class Hits:
     def normal(self) -> np.ndarray:
         out = np.zeros((len(self.triangle), 3))
         hit = self.hit
-        out[hit] = self.face_normals[self.triangle[hit]]
+        if hit.any():
+            out[hit] = self.face_normals[self.triangle[hit]]
         return out
 
     @cached_property
     def material(self) -> np.ndarray:
         out = np.full(len(self.triangle), -1, dtype=np.int16)
         hit = self.hit
-        out[hit] = self.face_material[self.triangle[hit]]
+        if hit.any():
+            out[hit] = self.face_material[self.triangle[hit]]
         return out
 
     def points(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:

@@ -31,7 +31,9 @@ def _drop_edge_duplicates(ray, t, tri, solid):
     order = np.lexsort((t, solid[tri], ray))
     ray, t, tri = ray[order], t[order], tri[order]
     dup = np.zeros(len(ray), dtype=bool)
-    dup[1:] = (ray[1:] == ray[:-1]) & (solid[tri][1:] == solid[tri][:-1]) & (np.diff(t) < _DUPLICATE_T)
+    dup[1:] = (
+        (ray[1:] == ray[:-1]) & (solid[tri][1:] == solid[tri][:-1]) & (np.diff(t) < _DUPLICATE_T)
+    )
     dup &= solid[tri] >= 0
     return ray[~dup], tri[~dup]
 
@@ -103,7 +105,7 @@ class NumpyCaster:
             segs.append(r + start)
             ts.append(t[r, tri])
             tris.append(tri)
-        cat = (lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt))  # noqa: E731
+        cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
         return pair_hits(
             n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
             self._face_normals, self.mesh.material, self.mesh.solid, blocked,

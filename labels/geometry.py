@@ -1,0 +1,116 @@
+"""What every label needs from the geometry: the scene as triangles, planes, receivers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from raytrace import GridSpec, TriangleMesh, make_caster
+from raytrace.crossings import SELF_HIT_OFFSET_M
+
+#: A triangle belongs to a plane if its normal is within this cosine of the plane's axis and
+#: its vertices within PLANE_TOL_M of the plane.
+PLANE_COS = 0.9999
+PLANE_TOL_M = 1e-3
+
+
+@dataclass(frozen=True)
+class Plane:
+    """A large axis-aligned reflecting plane (floor, ceiling, a wall) for the image method.
+
+    ``axis`` 0, 1 or 2 (the plane is ``x[axis] = position_m``); ``material`` a name from
+    :data:`labels.materials.MATERIALS`. Its extent is the scene's ``bounds_m`` box.
+    """
+
+    axis: int
+    position_m: float
+    material: str
+
+
+@dataclass(frozen=True, eq=False)
+class LabelScene:
+    """A scene as the labellers see it: triangles with material names, and optionally the
+    room box whose six faces are reflecting planes.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+        All geometry (closed solids, ``solid`` ids set), including floor, walls and ceiling.
+    materials : dict of material id -> material name
+    bounds_m : ((x0, y0, z0), (x1, y1, z1)) or None
+        The room interior: transmitters must lie inside it, receivers outside it are invalid,
+        and reflection points on ``planes`` must lie within it.
+    planes : tuple of Plane
+        Large reflecting planes for the image method (see :func:`room_planes` for the six
+        faces of a box room). Their triangles in ``mesh`` are recognised by position.
+    backend : ray caster backend ("embree" or "numpy")
+    """
+
+    mesh: TriangleMesh
+    materials: dict
+    bounds_m: tuple | None = None
+    planes: tuple = ()
+    backend: str = "embree"
+
+    def __post_init__(self):
+        if self.planes and self.bounds_m is None:
+            raise ValueError("LabelScene.planes need bounds_m (the extent of the planes)")
+
+    @cached_property
+    def caster(self):
+        return make_caster(self.mesh, self.backend)
+
+    @cached_property
+    def plane_triangle(self) -> np.ndarray:
+        """(nt,) bool: triangles lying on one of the planes (their inner faces)."""
+        mask = np.zeros(self.mesh.n_triangles, dtype=bool)
+        if not self.planes:
+            return mask
+        normals = self.mesh.face_normals()
+        tri = self.mesh.triangles()
+        for p in self.planes:
+            aligned = np.abs(normals[:, p.axis]) > PLANE_COS
+            on = (np.abs(tri[:, :, p.axis] - p.position_m) < PLANE_TOL_M).all(axis=1)
+            mask |= aligned & on
+        return mask
+
+    def inside_solid(self, points) -> np.ndarray:
+        """(n,) bool: points inside a closed solid (the first surface straight up is an exit).
+
+        A point exactly on a bottom face counts as outside (the cast starts
+        ``SELF_HIT_OFFSET_M`` below the point).
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if not self.mesh.n_triangles:
+            return np.zeros(len(p), dtype=bool)
+        start = p - [0.0, 0.0, SELF_HIT_OFFSET_M]
+        up = np.tile([0.0, 0.0, 1.0], (len(p), 1))
+        hits = self.caster.first_hit(start, up)
+        exiting = hits.normal[:, 2] > 0
+        solid_ok = self.mesh.solid[np.where(hits.hit, hits.triangle, 0)] >= 0
+        return hits.hit & exiting & solid_ok
+
+    def inside_bounds(self, points) -> np.ndarray:
+        if self.bounds_m is None:
+            return np.ones(len(points), dtype=bool)
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in self.bounds_m)
+        p = np.asarray(points, dtype=np.float64)
+        return ((p > lo) & (p < hi)).all(axis=1)
+
+
+def room_planes(bounds_m, materials=("concrete",) * 6) -> tuple[Plane, ...]:
+    """The six faces of a box room, in the order x0, x1, y0, y1, z0 (floor), z1 (ceiling)."""
+    lo, hi = bounds_m
+    out = []
+    for axis in range(3):
+        out.append(Plane(axis, float(lo[axis]), materials[2 * axis]))
+        out.append(Plane(axis, float(hi[axis]), materials[2 * axis + 1]))
+    return tuple(out)
+
+
+def receiver_points(grid: GridSpec, height_m: float) -> np.ndarray:
+    """(ny * nx, 3) float64: cell centres at ``height_m``, row-major (row 0 at y_min)."""
+    x, y = grid.cell_centers_m()
+    return np.stack([x.ravel(), y.ravel(), np.full(x.size, float(height_m))], axis=1)

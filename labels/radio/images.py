@@ -1,0 +1,103 @@
+"""Specular reflections off the room's planes by the image method (deterministic).
+
+For a sequence of planes ``p1 .. pk`` the transmitter is mirrored in each in turn; the
+reflection points follow by intersecting the line from the last image to the receiver with
+``pk``, then back through the earlier images. Each leg carries the P.2040 slab transmission of
+what it crosses; each bounce the Fresnel coefficient of the plane's material.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from labels.electromagnetics import fresnel_reflection, unpolarised_power
+from labels.materials import get_material
+
+from .common import path_gain, unit
+from .transmission import path_transmission
+
+#: Leg ends on a plane are pulled this far off it, so the plane's own solid is not "crossed".
+PLANE_CLEARANCE_M = 2e-3
+
+
+def plane_sequences(n_planes: int, order: int):
+    """Every sequence of 1..order plane indices without immediate repeats."""
+    for k in range(1, order + 1):
+        for seq in itertools.product(range(n_planes), repeat=k):
+            if all(a != b for a, b in zip(seq, seq[1:])):
+                yield seq
+
+
+def mirror(points, plane):
+    p = np.array(points, dtype=np.float64, copy=True)
+    p[..., plane.axis] = 2.0 * plane.position_m - p[..., plane.axis]
+    return p
+
+
+def image_paths(scene, tx, rx, config, eta_table, opaque):
+    """Sum over all plane sequences up to ``config.image_order``.
+
+    Returns gain (n,) and field (n,) complex, summed over the sequences.
+    """
+    n = len(rx)
+    gain = np.zeros(n)
+    field = np.zeros(n, dtype=np.complex128)
+    planes = scene.planes
+    if not planes or config.image_order == 0:
+        return gain, field
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in scene.bounds_m)
+    eta_plane = [
+        get_material(p.material).relative_permittivity(config.frequency_hz) for p in planes
+    ]
+    tx_pos = np.asarray(tx.position_m, dtype=np.float64)
+    for seq in plane_sequences(len(planes), config.image_order):
+        images = [tx_pos]
+        for i in seq:
+            images.append(mirror(images[-1], planes[i]))
+        valid = np.ones(n, dtype=bool)
+        target = rx
+        points = []
+        for j in range(len(seq) - 1, -1, -1):
+            plane = planes[seq[j]]
+            src = np.broadcast_to(images[j + 1], target.shape)
+            denom = target[:, plane.axis] - src[:, plane.axis]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = (plane.position_m - src[:, plane.axis]) / denom
+            valid &= (s > 0) & (s < 1)
+            s = np.where(valid, s, 0.5)
+            point = src + s[:, None] * (target - src)
+            inside = ((point >= lo - 1e-9) & (point <= hi + 1e-9)).all(axis=1)
+            valid &= inside
+            points.insert(0, point)
+            target = point
+        if not valid.any():
+            continue
+        idx = np.flatnonzero(valid)
+        chain = [np.broadcast_to(tx_pos, (len(idx), 3))] + [p[idx] for p in points] + [rx[idx]]
+        power = np.ones(len(idx))
+        fld = np.ones(len(idx), dtype=np.complex128)
+        for a, b in zip(chain[:-1], chain[1:]):
+            d, length = unit(b - a)
+            start = a + PLANE_CLEARANCE_M * d
+            end = b - PLANE_CLEARANCE_M * d
+            cross = scene.caster.crossings(start, end, stop_materials=opaque)
+            pw, fl = path_transmission(cross, eta_table, config.frequency_hz,
+                                       enabled=config.transmission, max_crossings=config.max_crossings)  # fmt: skip
+            power *= pw
+            fld *= fl
+        for j, i in enumerate(seq):
+            plane = planes[i]
+            d_in, _ = unit(chain[j + 1] - chain[j])
+            cos_t = np.abs(d_in[:, plane.axis])
+            r_te, r_tm = fresnel_reflection(eta_plane[i], cos_t)
+            power *= unpolarised_power(r_te, r_tm)
+            fld *= r_tm if plane.axis == 2 else r_te  # vertical polarisation
+        # The unfolded path: length |last image - rx|, leaving along the first leg.
+        first_dir, _ = unit(chain[1] - chain[0])
+        _, unfolded_m = unit(rx[idx] - images[-1])
+        g_path, f_path = path_gain(tx, first_dir, unfolded_m, config.frequency_hz)
+        gain[idx] += g_path * power
+        field[idx] += f_path * fld
+    return gain, field
