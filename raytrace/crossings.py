@@ -104,7 +104,8 @@ def pair_hits(
     n : int
         Number of segments.
     seg, t, tri : (h,) arrays
-        Segment index, distance and triangle of every hit, in any order.
+        Segment index, distance and triangle of every hit; the hits of each segment in
+        increasing ``t`` (segments may interleave).
     directions : (n, 3) unit directions; lengths : (n,) segment lengths.
     face_normals, face_material, face_solid : per-triangle arrays of the mesh.
     blocked : (n,) bool
@@ -117,7 +118,10 @@ def pair_hits(
     seg, t, tri, solid = seg[keep], t[keep], tri[keep], solid[keep]
     normal = face_normals[tri]
     entering = np.einsum("ij,ij->i", normal, directions[seg]) < 0
-    order = np.lexsort((t, solid, seg))
+    # Hits of one segment arrive in increasing t (the casters' contract); a stable sort on one
+    # combined (segment, solid) key keeps that order and is much cheaper than a 3-key lexsort.
+    key = seg * (int(solid.max(initial=0)) + 1) + solid
+    order = np.argsort(key, kind="stable")
     seg, t, tri, solid, entering, normal = (
         a[order] for a in (seg, t, tri, solid, entering, normal)
     )

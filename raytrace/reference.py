@@ -102,6 +102,8 @@ class NumpyCaster:
                 t = np.where(t < stop_t[:, None], t, np.inf)
             r, tri = np.nonzero(np.isfinite(t))
             r, tri = _drop_edge_duplicates(r, t[r, tri], tri, self.mesh.solid)
+            by_t = np.lexsort((t[r, tri], r))  # pair_hits wants each segment's hits in t order
+            r, tri = r[by_t], tri[by_t]
             segs.append(r + start)
             ts.append(t[r, tri])
             tris.append(tri)

@@ -118,3 +118,46 @@ def test_bad_rays_are_rejected():
         caster.first_hit([[0, 0]], [[0, 1]])
     with pytest.raises(ValueError, match="unknown ray backend"):
         make_caster(mesh, "optix")
+
+
+def per_material_length(cross, n, n_mat=5):
+    out = np.zeros((n, n_mat))
+    np.add.at(out, (cross.segment, cross.material), cross.length_m)
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_crossings_agree_on_random_box_scenes(seed):
+    """Length travelled inside each material along random segments: Embree's iterative cast
+    equals the numpy caster's one-pass enumeration (boxes may overlap)."""
+    rng = np.random.default_rng(seed)
+    boxes = random_boxes(rng, 40, extent=20.0)
+    mesh = boxes_to_mesh(boxes, rng.integers(0, 5, 40))
+    o = rng.uniform(-2, 22, (500, 3))
+    e = rng.uniform(-2, 22, (500, 3))
+    a = EmbreeCaster(mesh).crossings(o, e)
+    b = NumpyCaster(mesh).crossings(o, e)
+    la, lb = per_material_length(a, 500), per_material_length(b, 500)
+    close = np.isclose(la, lb, atol=1e-3).all(axis=1)
+    assert close.mean() >= HIT_AGREEMENT - 0.005
+    assert (a.count() > 0).sum() > 200
+    np.testing.assert_array_equal(a.count()[close], b.count()[close])
+
+
+def test_crossings_of_a_slab_and_a_segment_ending_inside():
+    mesh = boxes_to_mesh(np.array([[[1, -1, -1], [2, 1, 1]], [[3, -1, -1], [3.5, 1, 1]]]), [2, 1])
+    for caster in (EmbreeCaster(mesh), NumpyCaster(mesh)):
+        c = caster.crossings([[0, 0, 0], [1.5, 0.2, 0]], [[3.25, 0, 0], [10, 0.2, 0]])
+        assert c.segment.tolist() == [0, 0, 1, 1]
+        np.testing.assert_allclose(c.t_in_m, [1, 3, 0, 1.5], atol=1e-5)
+        np.testing.assert_allclose(c.t_out_m, [2, 3.25, 0.5, 2.0], atol=1e-5)
+        assert c.parallel.tolist() == [True, False, False, True]
+        np.testing.assert_allclose(c.cos_in, 1.0)
+        stop = caster.crossings([[0, 0, 0]], [[10, 0, 0]], stop_materials=[1])
+        assert stop.blocked.tolist() == [True] and stop.material.tolist() == [2]
+        assert caster.occluded([[0, 0, 0], [0, 5, 0]], [[10, 0, 0], [10, 5, 0]]).tolist() == [
+            True,
+            False,
+        ]
+        # a segment that starts or ends on a surface is not occluded by it
+        assert caster.occluded([[1, 0, 0]], [[0, 0, 0]]).tolist() == [False]

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from .configbase import Config
+from .labelconfig import LABEL_NAME, RadioLabelConfig
 from .scene import MATERIALS
 
 
@@ -331,10 +332,14 @@ class DatasetConfig(Config):
     sequences: SequenceConfig = field(default_factory=SequenceConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
     storage: StorageConfig = field(default_factory=StorageConfig)
+    labels: dict[str, RadioLabelConfig] = field(default_factory=dict)
 
     def _problems(self):
         if not 0 <= self.seed < 2**63:
             yield "seed", f"must be in [0, 2**63), got {self.seed!r}"
+        for name in self.labels:
+            if not LABEL_NAME.match(name):
+                yield f"labels.{name}", "label-set names may hold letters, digits, '-' and '_' only"
         yield from self._fit_problems()
         for name, (x0, y0, x1, y1) in self.areas.items():
             if not (0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1):

@@ -12,7 +12,7 @@ def dataset_info(directory) -> dict:
     directory = Path(directory)
     m = read_manifest(directory)
     grid = m.get("grid", {})
-    on_disk = sum(p.stat().st_size for p in directory.iterdir() if p.is_file())
+    on_disk = sum(p.stat().st_size for p in directory.rglob("*") if p.is_file())
     return {
         "directory": str(directory),
         "kind": m.get("kind"),
@@ -29,7 +29,15 @@ def dataset_info(directory) -> dict:
         "depth_dtype": m.get("depth_dtype"),
         "room_size_m": m.get("room_size_m"),
         "bytes_on_disk": on_disk,
-        "labels": sorted(m.get("labels", {})),
+        "labels": {
+            name: {
+                "kind": entry.get("kind"),
+                "samples": sum(r.get("samples", 0) for r in entry.get("shards", [])),
+                "transmitters_m": [t.get("position_m") for t in entry.get("transmitters", [])],
+                "frequency_hz": entry.get("label_config", {}).get("frequency_hz"),
+            }
+            for name, entry in sorted(m.get("labels", {}).items())
+        },
     }
 
 
@@ -50,8 +58,15 @@ def format_info(info: dict) -> str:
         f"resolution   {ny} x {nx} (ny x nx), {info['cell_size_m']:.4g} m cells, depth {info['depth_dtype']}",
         f"room         {' x '.join(f'{v:g}' for v in info['room_size_m'])} m",
         f"on disk      {_human(info['bytes_on_disk'])}",
-        f"labels       {', '.join(info['labels']) or 'none'}",
     ]
+    if not info["labels"]:
+        lines.append("labels       none")
+    for name, entry in info["labels"].items():
+        tx = "; ".join(",".join(f"{v:g}" for v in p) for p in entry["transmitters_m"])
+        lines.append(
+            f"labels       {name}: {entry['kind']}, {entry['samples']} maps, "
+            f"{entry['frequency_hz'] / 1e9:g} GHz, tx at {tx} m"
+        )
     return "\n".join(lines)
 
 

@@ -12,6 +12,7 @@ import numpy as np
 STREAM_SCENE = 0  # base scene b: layout draws, goods phases and materials, obstacles
 STREAM_VARIANT = 1  # augmentation variant v of base scene b
 STREAM_SAMPLE = 2  # per-frame draws of global sample i (fill noise)
+STREAM_LABEL = 3  # label draws of global sample i (the SBR ray-lattice rotation)
 
 
 def seed_sequence(root_seed: int, *key: int) -> np.random.SeedSequence:
@@ -36,3 +37,8 @@ def sample_rng(root_seed: int, sample_index: int) -> np.random.Generator:
 def sample_seed(root_seed: int, sample_index: int) -> np.uint64:
     """The 64-bit seed word recorded with each sample (first state word of its SeedSequence)."""
     return seed_sequence(root_seed, STREAM_SAMPLE, sample_index).generate_state(1, np.uint64)[0]
+
+
+def label_rng(root_seed: int, sample_index: int) -> np.random.Generator:
+    """Generator of the label draws (Monte-Carlo parts) of global sample ``sample_index``."""
+    return np.random.default_rng(seed_sequence(root_seed, STREAM_LABEL, sample_index))

@@ -29,8 +29,9 @@ MAX_PROFILE_CELLS = 2048
 
 
 def profile_grid(scene, grid: GridSpec, points) -> GridSpec:
-    """A grid with the receivers' cell size covering the room (or the mesh) and ``points``,
-    so that every transmitter-receiver profile lies on it."""
+    """The receivers' grid extended by whole cells to cover the room (or the mesh) and
+    ``points``, so that every transmitter-receiver profile lies on it and the profile is
+    sampled at the same cell centres as the receivers."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if scene.bounds_m is not None:
         lo = np.minimum(np.asarray(scene.bounds_m[0][:2], dtype=np.float64), pts[:, :2].min(0))
@@ -39,14 +40,18 @@ def profile_grid(scene, grid: GridSpec, points) -> GridSpec:
         v = scene.mesh.vertices[:, :2].astype(np.float64)
         both = np.concatenate([v, pts[:, :2]]) if len(v) else pts[:, :2]
         lo, hi = both.min(0), both.max(0)
-    cell = max(grid.cell_size_m, float((hi - lo).max()) / MAX_PROFILE_CELLS)
-    nx = max(1, int(np.ceil((hi[0] - lo[0]) / cell)))
-    ny = max(1, int(np.ceil((hi[1] - lo[1]) / cell)))
-    if np.allclose([lo[0], lo[1], cell], [grid.x_min_m, grid.y_min_m, grid.cell_size_m]) and (
-        (nx, ny) == (grid.nx, grid.ny)
-    ):
-        return grid
-    return GridSpec(float(lo[0]), float(lo[1]), float(cell), nx, ny)
+    c = grid.cell_size_m
+    g_lo = np.array([grid.x_min_m, grid.y_min_m])
+    g_hi = g_lo + c * np.array([grid.nx, grid.ny])
+    pad_lo = np.maximum(np.ceil((g_lo - lo) / c - 1e-9), 0).astype(int)
+    pad_hi = np.maximum(np.ceil((hi - g_hi) / c - 1e-9), 0).astype(int)
+    nx, ny = grid.nx + pad_lo[0] + pad_hi[0], grid.ny + pad_lo[1] + pad_hi[1]
+    if max(nx, ny) > MAX_PROFILE_CELLS:  # very fine receiver grids: a coarser profile
+        cell = float((hi - lo).max()) / MAX_PROFILE_CELLS
+        return GridSpec(float(lo[0]), float(lo[1]), cell,
+                        int(np.ceil((hi[0] - lo[0]) / cell)), int(np.ceil((hi[1] - lo[1]) / cell)))  # fmt: skip
+    x0, y0 = g_lo - c * pad_lo
+    return GridSpec(float(x0), float(y0), c, int(nx), int(ny))
 
 
 def height_map_m(scene, grid: GridSpec) -> np.ndarray:

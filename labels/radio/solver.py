@@ -41,12 +41,12 @@ def check_inputs(scene: LabelScene, transmitters, config: RadioConfig):
     if outside.any():
         i = int(np.flatnonzero(outside)[0])
         raise LabelInputError(
-            f"transmitter {i} at {tuple(pos[i])} m is outside the room {scene.bounds_m}"
+            f"transmitter {i} at {_fmt(pos[i])} m is outside the room {_fmt(scene.bounds_m[0])}-{_fmt(scene.bounds_m[1])} m"
         )
     inside = scene.inside_solid(pos)
     if inside.any():
         i = int(np.flatnonzero(inside)[0])
-        raise LabelInputError(f"transmitter {i} at {tuple(pos[i])} m is inside an obstacle")
+        raise LabelInputError(f"transmitter {i} at {_fmt(pos[i])} m is inside an obstacle")
     return eta, opaque_ids(names, config.frequency_hz)
 
 
@@ -139,3 +139,7 @@ def label_radio(
         settings=settings,
         components_db={k: to_db(v).reshape(shape).astype(np.float32) for k, v in parts.items()},
     )
+
+
+def _fmt(point) -> str:
+    return "(" + ", ".join(f"{float(v):g}" for v in point) + ")"

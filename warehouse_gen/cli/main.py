@@ -7,6 +7,7 @@ import click
 from warehouse_gen import __version__
 
 from .info_cmd import info
+from .label_cmd import label
 from .presets_cmd import presets
 from .scenes_cmd import scenes
 
@@ -20,3 +21,4 @@ def main():
 main.add_command(scenes)
 main.add_command(presets)
 main.add_command(info)
+main.add_command(label)

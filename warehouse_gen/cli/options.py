@@ -7,6 +7,8 @@ import sys
 
 import click
 
+from labels.errors import LabelConfigError, LabelInputError
+from labels.materials import MaterialError
 from warehouse_gen.configbase import ConfigError
 from warehouse_gen.errors import DatasetExistsError, WhgenError
 
@@ -65,6 +67,8 @@ def translate_errors(f):
             raise click.ClickException(str(err)) from None
         except WhgenError as err:
             raise click.ClickException(str(err)) from None
+        except (LabelInputError, MaterialError, LabelConfigError) as err:
+            raise BadInput(str(err)) from None
         except OSError as err:
             name = f"{err.filename}: " if err.filename else ""
             raise click.ClickException(f"{name}{err.strerror or err}") from None

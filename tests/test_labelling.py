@@ -1,0 +1,159 @@
+"""Tier 4: `whgen label` end to end on a tiny dataset, read back from disk."""
+
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from warehouse_gen.cli import main
+from warehouse_gen.labelling import label_dataset, resolve_label_sets
+from warehouse_gen.manifest import read_manifest
+from warehouse_gen.pipeline import generate_dataset
+from warehouse_gen.storage import sha256_file
+
+from .conftest import tiny_config
+
+FAST = ["sbr_rays=5000"]
+
+
+@pytest.fixture
+def dataset(tmp_path):
+    out = tmp_path / "ds"
+    generate_dataset(tiny_config(sequences={"scenes": 2, "frames": 3, "test_fraction": 0.5}), out)
+    return out
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+def label_arrays(directory, name):
+    out = {}
+    for path in sorted((directory / "labels" / name).glob("*.h5")):
+        with h5py.File(path, "r") as f:
+            for k in ("rss_dbm", "path_gain_db", "rqmap", "los", "valid", "sample_index"):
+                out[(path.name, k)] = f[k][...]
+    return out
+
+
+def test_label_writes_label_shards_and_manifest_entries(dataset):
+    scene_bytes = {p.name: p.read_bytes() for p in dataset.glob("*.h5")}
+    result = run("label", dataset, "--name", "tx-corner", "--tx", "corner", *FAST)
+    assert result.exit_code == 0, result.output
+    m = read_manifest(dataset)
+    entry = m["labels"]["tx-corner"]
+    assert entry["kind"] == "radio" and entry["transmitters"][0]["position_m"] == [
+        1.0,
+        1.0,
+        5.5,
+    ]  # 0.5 m under the 6 m ceiling
+    assert (
+        entry["label_config"]["frequency_hz"] == 3.5e9 and entry["radio_config"]["sbr_rays"] == 5000
+    )
+    assert [r["scene_file"] for r in entry["shards"]] == [r["file"] for r in m["shards"]]
+    for rec in entry["shards"]:
+        path = dataset / rec["file"]
+        assert sha256_file(path) == rec["sha256"] and path.stat().st_size == rec["bytes"]
+        with h5py.File(path, "r") as f, h5py.File(dataset / rec["scene_file"], "r") as s:
+            assert f["rss_dbm"].shape == s["depth"].shape and f["rss_dbm"].dtype == np.float32
+            np.testing.assert_array_equal(f["sample_index"][...], s["sample_index"][...])
+            valid = f["valid"][...].astype(bool)
+            rss = f["rss_dbm"][...]
+            assert np.isfinite(rss[valid]).all() and np.isnan(rss[~valid]).all()
+            q = f["rqmap"][...]
+            assert q.min() >= 0 and q.max() <= 1
+            assert f.attrs["rss_floor_dbm"] == -120.0 and f.attrs["rss_max_dbm"] == -40.0
+            assert f.attrs["scene_file"] == rec["scene_file"]
+            settings = json.loads(f.attrs["label_settings_json"])
+            assert settings["transmitters"][0]["power_dbm"] == 5.0
+    assert {p.name: p.read_bytes() for p in dataset.glob("*.h5")} == scene_bytes  # untouched
+    info = json.loads(run("info", dataset, "--json").output)
+    assert info["labels"]["tx-corner"]["samples"] == 12  # 2 scenes x 2 variants x 3 frames
+
+
+def test_label_sets_coexist_and_are_deterministic_across_workers(dataset, tmp_path):
+    assert run("label", dataset, "--name", "a", "--tx", "corner", *FAST).exit_code == 0
+    assert (
+        run("label", dataset, "--name", "b", "--tx", "center", "--workers", 2, *FAST).exit_code == 0
+    )
+    m = read_manifest(dataset)
+    assert set(m["labels"]) == {"a", "b"}
+    # the same set again with two workers into a copy: identical bytes
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(dataset, copy)
+    shutil.rmtree(copy / "labels" / "a")
+    del_m = read_manifest(copy)
+    del del_m["labels"]["a"]
+    (copy / "manifest.json").write_text(json.dumps(del_m))
+    assert run("label", copy, "--name", "a", "--tx", "corner", "--workers", 2, *FAST).exit_code == 0
+    ra, rb = label_arrays(dataset, "a"), label_arrays(copy, "a")
+    assert ra.keys() == rb.keys()
+    for k in ra:
+        np.testing.assert_array_equal(ra[k], rb[k])
+    assert [r["sha256"] for r in read_manifest(copy)["labels"]["a"]["shards"]] == [
+        r["sha256"] for r in m["labels"]["a"]["shards"]
+    ]
+
+
+def test_label_resumes_and_refuses_other_settings(dataset):
+    sets = resolve_label_sets(read_manifest(dataset), name="radio", overrides=FAST)
+    first = label_dataset(dataset, sets)
+    victim = dataset / first["labels"]["radio"]["shards"][1]["file"]
+    victim.unlink()
+    plan = {}
+    again = label_dataset(dataset, sets, on_plan=lambda n, total, todo: plan.update(todo=todo))
+    assert plan["todo"] == 1 and again["labels"] == first["labels"]
+    refused = run("label", dataset, "--name", "radio", "sbr_rays=6000")
+    assert refused.exit_code == 1 and "--overwrite" in refused.output
+    ok = run("label", dataset, "--name", "radio", "sbr_rays=6000", "--overwrite")
+    assert ok.exit_code == 0
+    assert read_manifest(dataset)["labels"]["radio"]["radio_config"]["sbr_rays"] == 6000
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--tx", "500,1,2"], "outside the room"),
+        (["--tx", "nowhere"], "labels.radio.tx[0]"),
+        (["--frequency-hz", "2e11"], "outside the valid range"),
+        (["--labels", "sonar"], "unknown label kind"),
+        (["rx_height_m=-1"], "labels.radio.rx_height_m: must be > 0"),
+        (["--name", "../evil"], "labels.../evil"),
+    ],
+)
+def test_bad_label_input_exits_2_and_writes_nothing(dataset, args, message):
+    before = (dataset / "manifest.json").read_bytes()
+    result = run("label", dataset, *args)
+    assert result.exit_code == 2, result.output
+    assert message in result.output and "Traceback" not in result.output
+    assert (dataset / "manifest.json").read_bytes() == before
+    assert not any((dataset / "labels").glob("*/*.h5")) if (dataset / "labels").exists() else True
+
+
+def test_tx_inside_an_obstacle_is_refused(dataset):
+    m = read_manifest(dataset)
+    from warehouse_gen.storage import read_scenes
+
+    scene = read_scenes(dataset / m["shards"][0]["file"], [0])[0]
+    goods = scene.boxes[scene.kind == 5][0]
+    x, y, z = goods.mean(axis=0)
+    result = run("label", dataset, "--tx", f"{x},{y},{z}", *FAST)
+    assert result.exit_code == 2 and "inside an obstacle" in result.output
+
+
+def test_corrupted_scene_shard_and_missing_dataset(dataset, tmp_path):
+    path = dataset / read_manifest(dataset)["shards"][0]["file"]
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    result = run("label", dataset, *FAST)
+    assert result.exit_code == 1 and path.name in result.output
+    assert "radio" not in read_manifest(dataset)["labels"]
+    result = run("label", tmp_path / "nothing-here")
+    assert result.exit_code == 1 and "no manifest" in result.output

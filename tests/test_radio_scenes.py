@@ -1,0 +1,138 @@
+"""Tier 2-3: the radio labeller on small scenes and on the default warehouse.
+
+Tolerances:
+- METAL_BELOW_DB: a metal box must lower the receivers behind it by at least this much.
+- SEED_MEDIAN_TOL_DB: median change of the default map between two SBR seeds (Monte-Carlo).
+- BACKEND_TOL_DB: Embree vs the numpy reference caster on the same label.
+- TX_SUM_TOL_DB: two transmitters against the power sum of each alone.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from labels.geometry import LabelScene, Plane, room_planes
+from labels.radio import RadioConfig, Transmitter, label_radio
+from raytrace import GridSpec
+from warehouse_gen.config import DatasetConfig
+from warehouse_gen.labelscene import label_scene
+from warehouse_gen.meshing import boxes_to_mesh
+from warehouse_gen.sequence import sequence_spec
+
+METAL_BELOW_DB = 10.0
+SEED_MEDIAN_TOL_DB = 0.5
+BACKEND_TOL_DB = 0.05
+TX_SUM_TOL_DB = 1e-3
+NAMES = {0: "concrete", 1: "metal", 2: "cardboard"}
+
+
+def room_with_box(material_id=None, backend="embree", walls=True):
+    """A 20 x 10 x 5 m concrete room (or only its floor); optionally a 1 x 4 x 3 m box at
+    x in [8.2, 9.2] (faces off the 2 m test grids' cell centres)."""
+    shell = [[[-0.3, -0.3, -0.3], [20.3, 10.3, 0]]]
+    if walls:
+        shell += [
+            [[-0.3, -0.3, 5], [20.3, 10.3, 5.3]],
+            [[-0.3, -0.3, 0], [0, 10.3, 5]],
+            [[20, -0.3, 0], [20.3, 10.3, 5]],
+            [[0, -0.3, 0], [20, 0, 5]],
+            [[0, 10, 0], [20, 10.3, 5]],
+        ]
+    mats = [0] * len(shell)
+    if material_id is not None:
+        shell.append([[8.2, 3, 0.001], [9.2, 7, 3]])
+        mats.append(material_id)
+    bounds = ((0.0, 0.0, 0.0), (20.0, 10.0, 5.0))
+    planes = room_planes(bounds) if walls else (Plane(2, 0.0, "concrete"),)
+    mesh = boxes_to_mesh(np.array(shell, float), mats)
+    return LabelScene(mesh, NAMES, bounds, planes, backend)
+
+
+def test_metal_box_shadows_more_than_cardboard():
+    """Floor only (no walls to reflect around the box): the box's material decides."""
+    tx = Transmitter((2.0, 5.0, 1.5))
+    grid = GridSpec(10.0, 4.5, 0.5, nx=6, ny=2)  # receivers right behind the box
+    cfg = RadioConfig()
+    free = label_radio(room_with_box(None, walls=False), tx, grid, cfg).rss_dbm
+    metal = label_radio(room_with_box(1, walls=False), tx, grid, cfg).rss_dbm
+    card = label_radio(room_with_box(2, walls=False), tx, grid, cfg).rss_dbm
+    assert (metal < free - METAL_BELOW_DB).all()
+    assert (card > metal).all() and (card < free).all()
+
+
+def test_walls_fill_in_the_shadow_of_a_metal_box():
+    """In the closed room, reflections off walls and ceiling reach behind the box."""
+    tx = Transmitter((2.0, 5.0, 1.5))
+    grid = GridSpec(10.0, 4.5, 0.5, nx=6, ny=2)
+    open_ = label_radio(room_with_box(1, walls=False), tx, grid, RadioConfig()).rss_dbm
+    closed = label_radio(room_with_box(1), tx, grid, RadioConfig()).rss_dbm
+    assert np.median(closed - open_) > 3 and (closed >= open_ - 1e-3).all()
+
+
+def test_two_transmitters_add_in_power():
+    scene = room_with_box(2)
+    grid = GridSpec(0, 0, 1.0, nx=20, ny=10)
+    cfg = RadioConfig(sbr_rays=0)
+    a, b = Transmitter((2.0, 2.0, 4.0)), Transmitter((18.0, 8.0, 4.0), power_dbm=10.0)
+    both = label_radio(scene, [a, b], grid, cfg).rss_dbm
+    ra, rb = (label_radio(scene, t, grid, cfg).rss_dbm for t in (a, b))
+    expect = 10 * np.log10(10 ** (ra / 10) + 10 ** (rb / 10))
+    ok = np.isfinite(expect)
+    np.testing.assert_allclose(both[ok], expect[ok], atol=TX_SUM_TOL_DB)
+
+
+def test_embree_and_numpy_backends_give_the_same_label():
+    grid = GridSpec(0.3, 0.3, 2.0, nx=9, ny=4)  # no cell centre on a box face
+    tx = Transmitter((2.0, 5.0, 1.5))
+    cfg = RadioConfig(sbr_rays=0)
+    a = label_radio(room_with_box(2, "embree"), tx, grid, cfg)
+    b = label_radio(room_with_box(2, "numpy"), tx, grid, cfg)
+    np.testing.assert_array_equal(a.valid, b.valid)
+    np.testing.assert_allclose(a.path_gain_db, b.path_gain_db, atol=BACKEND_TOL_DB)
+
+
+@pytest.fixture(scope="module")
+def warehouse():
+    config = DatasetConfig()
+    spec = sequence_spec(config, 0)
+    return label_scene(spec.scene_at(spec.time_s(0))), config.grid_spec()
+
+
+def test_no_reachable_cell_is_left_at_zero_power(warehouse):
+    scene, grid = warehouse
+    m = label_radio(scene, Transmitter((1.0, 1.0, 7.5)), grid)
+    assert m.valid.mean() > 0.9
+    assert np.isfinite(m.rss_dbm[m.valid]).all()
+    assert np.isnan(m.rss_dbm[~m.valid]).all()
+    # and each mechanism contributes somewhere
+    for name in ("direct", "diffraction", "images", "sbr"):
+        assert np.isfinite(m.components_db[name][m.valid]).any(), name
+    assert 0 <= m.rqmap.min() and m.rqmap.max() <= 1
+    # without diffraction, shadowed cells do go dark: the mechanism is what fills them
+    off = label_radio(
+        scene, Transmitter((1.0, 1.0, 7.5)), grid, RadioConfig(diffraction=False, sbr_rays=0)
+    )
+    assert np.isneginf(off.rss_dbm[off.valid]).mean() > 0.2
+
+
+def test_monte_carlo_part_converges_between_seeds(warehouse):
+    scene, grid = warehouse
+    tx = Transmitter((1.0, 1.0, 7.5))
+    a = label_radio(scene, tx, grid, RadioConfig(seed=1))
+    b = label_radio(scene, tx, grid, RadioConfig(seed=2))
+    v = a.valid
+    assert np.median(np.abs(a.rss_dbm[v] - b.rss_dbm[v])) < SEED_MEDIAN_TOL_DB
+    # the deterministic part does not depend on the seed at all
+    c = label_radio(scene, tx, grid, RadioConfig(seed=1, sbr_rays=0))
+    d = label_radio(scene, tx, grid, RadioConfig(seed=2, sbr_rays=0))
+    np.testing.assert_array_equal(c.rss_dbm, d.rss_dbm)
+
+
+def test_signal_is_strongest_near_the_transmitter(warehouse):
+    scene, grid = warehouse
+    m = label_radio(scene, Transmitter((1.0, 1.0, 7.5)), grid, RadioConfig(sbr_rays=0))
+    q = grid.ny // 4
+    corner = np.nanmedian(m.rss_dbm[:q, :q])
+    far = np.nanmedian(m.rss_dbm[-q:, -q:])
+    assert corner > far + 20

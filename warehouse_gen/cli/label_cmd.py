@@ -1,0 +1,76 @@
+"""``whgen label DIR``: radio labels for every scene of a dataset."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from warehouse_gen.labelling import label_dataset, resolve_label_sets
+from warehouse_gen.manifest import read_manifest
+
+from .options import BadInput, overwrite_option, translate_errors, workers_option
+
+
+@click.command()
+@click.argument("directory", type=click.Path(file_okay=False))
+@click.option(
+    "--labels",
+    "kinds",
+    default="radio",
+    show_default=True,
+    help="Label kinds to build (comma-separated); this version builds radio.",
+)
+@click.option(
+    "--tx",
+    "tx",
+    multiple=True,
+    help="Transmitter: corner, center or X,Y,Z in metres (repeat for several).",
+)
+@click.option("--frequency-hz", type=float, default=None, help="Carrier frequency [Hz].")
+@click.option(
+    "--name", default=None, help="Label-set name (default: the preset's sets, else 'radio')."
+)
+@workers_option
+@overwrite_option
+@click.argument("overrides", nargs=-1)
+@translate_errors
+def label(directory, kinds, tx, frequency_hz, name, workers, overwrite, overrides):
+    """Label the scenes in DIRECTORY (radio quality maps); scene shards are not modified.
+
+    With no options, builds the label sets of the dataset's preset (or one default set named
+    'radio': corner transmitter, 5 dBm, 3.5 GHz). OVERRIDES are KEY=VALUE settings of the
+    label set, e.g. sbr_rays=0 image_order=2 rx_height_m=1.0. Resumable like `whgen scenes`.
+    """
+    wanted = [k.strip() for k in kinds.split(",") if k.strip()]
+    unknown = [k for k in wanted if k != "radio"]
+    if unknown or not wanted:
+        raise BadInput(
+            f"--labels: unknown label kind(s) {', '.join(unknown) or '(none)'}; this version builds: radio"
+        )
+    manifest = read_manifest(directory)
+    sets = resolve_label_sets(
+        manifest, name=name, tx=tx, frequency_hz=frequency_hz, overrides=overrides
+    )
+    bars = {}
+
+    def on_plan(set_name, total, todo):
+        if todo < total:
+            click.echo(
+                f"{set_name}: resuming, {total - todo} of {total} shards already labelled", err=True
+            )
+        bars[set_name] = click.progressbar(length=todo, label=f"labels {set_name}", file=sys.stderr)
+        bars[set_name].__enter__()
+
+    def on_shard(set_name, record):
+        bars[set_name].update(1)
+
+    try:
+        manifest = label_dataset(directory, sets, workers=workers, overwrite=overwrite,
+                                 on_plan=on_plan, on_shard=on_shard)  # fmt: skip
+    finally:
+        for bar in bars.values():
+            bar.__exit__(None, None, None)
+    for set_name in sets:
+        n = sum(r["samples"] for r in manifest["labels"][set_name]["shards"])
+        click.echo(f"{set_name}: {n} radio maps in {directory}/labels/{set_name}", err=True)

@@ -1,0 +1,284 @@
+"""``whgen label``: label every scene of a dataset, one label shard per scene shard.
+
+Label shards go to ``DIR/labels/<name>/<scene shard name>``; scene shards are never modified.
+Each label set has its own journal (resume) and, when complete, an entry in the manifest with
+its resolved configuration and per-shard checksums.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .configbase import ConfigError, from_dict
+from .errors import DatasetExistsError, ShardError, WhgenError
+from .labelconfig import LABEL_NAME, RadioLabelConfig
+from .labelscene import label_scene
+from .manifest import (
+    MANIFEST,
+    append_journal,
+    config_digest,
+    read_journal,
+    read_manifest,
+    write_json_atomic,
+)
+from .presets import apply_overrides
+from .seeding import label_rng
+from .storage import SCHEMA_VERSION, TMP_SUFFIX, sha256_file
+
+LABELS_DIR = "labels"
+JOURNAL = ".whgen-progress.jsonl"
+
+RADIO_UNITS = {
+    "rss_dbm": "dBm",
+    "path_gain_db": "dB",
+    "rqmap": "dimensionless in [0, 1]",
+    "los": "bool (uint8)",
+    "valid": "bool (uint8)",
+}
+
+
+@dataclass(frozen=True)
+class LabelRecord:
+    file: str
+    scene_file: str
+    samples: int
+    bytes: int
+    sha256: str
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def resolve_label_sets(manifest: dict, *, name=None, tx=(), frequency_hz=None, overrides=()):
+    """Label sets to build: the preset's (``config.labels``) when nothing is asked, else one set
+    ``name`` (default ``radio``) from the preset's set of that name (or defaults) plus options."""
+    preset_sets = manifest.get("config", {}).get("labels", {}) or {}
+    if name is None and not tx and frequency_hz is None and not overrides:
+        bodies = preset_sets or {"radio": {}}
+    else:
+        name = name or "radio"
+        body = dict(preset_sets.get(name, {}))
+        if tx:
+            body["tx"] = list(tx)
+        if frequency_hz is not None:
+            body["frequency_hz"] = frequency_hz
+        body = apply_overrides(body, overrides, f"labels.{name}")
+        bodies = {name: body}
+    out, problems = {}, []
+    for key, body in bodies.items():
+        if not LABEL_NAME.match(str(key)):
+            problems.append(
+                (f"labels.{key}", "label-set names may hold letters, digits, '-' and '_' only")
+            )
+            continue
+        try:
+            out[key] = from_dict(RadioLabelConfig, body, f"labels.{key}")
+        except ConfigError as err:
+            problems.extend(err.problems)
+    if problems:
+        raise ConfigError(problems)
+    return out
+
+
+def _scene_path(directory: Path, rec: dict) -> Path:
+    return directory / rec["file"]
+
+
+def _settings(cfg: RadioLabelConfig, room) -> dict:
+    import dataclasses
+
+    return {
+        "label_config": cfg.to_dict(),
+        "transmitters": [dataclasses.asdict(t) for t in cfg.transmitters(room)],
+        "radio_config": {
+            k: v for k, v in dataclasses.asdict(cfg.radio_config()).items() if k != "seed"
+        },
+        "sbr_seed": "SeedSequence(root_seed, spawn_key=(3, sample_index))",
+    }
+
+
+def preflight(directory: Path, manifest: dict, cfg: RadioLabelConfig) -> None:
+    """Check the first scene with the label settings (transmitters, materials, frequency) before
+    anything is written."""
+    from labels.radio.solver import check_inputs
+
+    from .storage import read_scenes
+
+    if not manifest.get("shards"):
+        raise WhgenError(f"{directory}: the dataset has no scene shards")
+    first = _scene_path(directory, manifest["shards"][0])
+    scene = read_scenes(first, [0])[0]
+    check_inputs(label_scene(scene), cfg.transmitters(scene.room_size_m), cfg.radio_config())
+
+
+def build_label_shard(
+    directory, scene_rec: dict, name: str, cfg: RadioLabelConfig, root_seed, attrs
+):
+    """Label one scene shard (verified against its manifest checksum first); returns its record."""
+    import h5py
+
+    from labels.radio import label_radio
+    from raytrace import GridSpec
+
+    from .storage import read_scenes
+
+    directory = Path(directory)
+    src = _scene_path(directory, scene_rec)
+    if not src.is_file():
+        raise ShardError(f"{src}: scene shard is missing")
+    if src.stat().st_size != scene_rec["bytes"] or sha256_file(src) != scene_rec["sha256"]:
+        raise ShardError(f"{src}: scene shard does not match its manifest checksum (corrupted?)")
+    try:
+        with h5py.File(src, "r") as f:
+            grid = GridSpec.from_attrs(json.loads(f.attrs["grid_json"]))
+            index = f["sample_index"][...]
+    except (OSError, KeyError, ValueError) as err:
+        raise ShardError(f"{src}: not a readable whgen scene shard ({err})") from err
+    scenes = read_scenes(src)
+    n = len(scenes)
+    maps = {
+        k: np.empty((n,) + grid.shape, np.float32) for k in ("rss_dbm", "path_gain_db", "rqmap")
+    }
+    masks = {k: np.empty((n,) + grid.shape, np.uint8) for k in ("los", "valid")}
+    txs = cfg.transmitters(scenes[0].room_size_m) if scenes else []
+    radio = cfg.radio_config()
+    for j, scene in enumerate(scenes):
+        result = label_radio(
+            label_scene(scene), txs, grid, radio, rng=label_rng(root_seed, int(index[j]))
+        )
+        for k in maps:
+            maps[k][j] = getattr(result, k)
+        masks["los"][j] = result.los
+        masks["valid"][j] = result.valid
+    out_dir = directory / LABELS_DIR / name
+    path = out_dir / scene_rec["file"]
+    tmp = path.with_name(path.name + TMP_SUFFIX)
+    h, w = grid.shape
+    filters = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
+    try:
+        with h5py.File(tmp, "w", libver=("earliest", "v110")) as f:
+            for k, v in {**maps, **masks}.items():
+                f.create_dataset(k, data=v, chunks=(1, h, w), **filters)
+            f.create_dataset("sample_index", data=index.astype(np.int64), fletcher32=True)
+            for key, value in attrs.items():
+                f.attrs[key] = (
+                    json.dumps(value, sort_keys=True) if isinstance(value, (dict, list)) else value
+                )
+            f.attrs["scene_file"] = scene_rec["file"]
+            f.attrs["scene_sha256"] = scene_rec["sha256"]
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    rel = f"{LABELS_DIR}/{name}/{scene_rec['file']}"
+    return LabelRecord(rel, scene_rec["file"], n, path.stat().st_size, sha256_file(path))
+
+
+def label_dataset(
+    directory,
+    label_sets: dict[str, RadioLabelConfig],
+    *,
+    workers: int = 1,
+    overwrite: bool = False,
+    on_plan: Callable[[str, int, int], None] | None = None,
+    on_shard: Callable[[str, LabelRecord], None] | None = None,
+) -> dict:
+    """Build every label set; returns the updated manifest (written after each complete set)."""
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    if workers < 1:
+        raise WhgenError(f"workers must be >= 1, got {workers}")
+    room = manifest["room_size_m"]
+    for name, cfg in label_sets.items():
+        settings = _settings(cfg, room)
+        digest = config_digest({"scenes": manifest["config_sha256"], **settings})
+        existing = manifest.get("labels", {}).get(name)
+        out_dir = directory / LABELS_DIR / name
+        if existing and existing.get("config_sha256") != digest and not overwrite:
+            raise DatasetExistsError(
+                f"{out_dir}: label set {name!r} exists with other settings; "
+                "pass --overwrite or choose another --name"
+            )
+        preflight(directory, manifest, cfg)
+        if (
+            overwrite
+            and out_dir.exists()
+            and (existing is None or existing.get("config_sha256") != digest)
+        ):
+            shutil.rmtree(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for p in out_dir.glob(f"*{TMP_SUFFIX}"):
+            p.unlink()
+        journal = read_journal(out_dir, digest)
+        if existing and existing.get("config_sha256") == digest:
+            journal.update(
+                {Path(r["file"]).name: dict(r, config_sha256=digest) for r in existing["shards"]}
+            )
+        done = {}
+        for rec in manifest["shards"]:
+            j = journal.get(rec["file"])
+            path = out_dir / rec["file"]
+            if (
+                j
+                and path.is_file()
+                and path.stat().st_size == j["bytes"]
+                and sha256_file(path) == j["sha256"]
+            ):
+                done[rec["file"]] = LabelRecord(
+                    j["file"], rec["file"], j["samples"], j["bytes"], j["sha256"]
+                )
+        todo = [rec for rec in manifest["shards"] if rec["file"] not in done]
+        if on_plan:
+            on_plan(name, len(manifest["shards"]), len(todo))
+        attrs = {
+            "schema_version": SCHEMA_VERSION,
+            "whgen_version": __version__,
+            "label_name": name,
+            "label_kind": cfg.kind,
+            "label_settings_json": settings,
+            "config_sha256": digest,
+            "grid_json": manifest["grid"],
+            "rss_floor_dbm": cfg.rss_floor_dbm,
+            "rss_max_dbm": cfg.rss_max_dbm,
+            "units_json": RADIO_UNITS,
+        }
+        for rec in _run(directory, todo, name, cfg, manifest["root_seed"], attrs, workers):
+            done[rec.scene_file] = rec
+            append_journal(out_dir, dict(rec.to_dict(), config_sha256=digest))
+            if on_shard:
+                on_shard(name, rec)
+        manifest = read_manifest(directory)  # pick up label sets finished meanwhile
+        manifest.setdefault("labels", {})[name] = {
+            "kind": cfg.kind,
+            "config_sha256": digest,
+            **settings,
+            "shards": [done[r["file"]].to_dict() for r in manifest["shards"]],
+        }
+        write_json_atomic(directory / MANIFEST, manifest)
+        (out_dir / JOURNAL).unlink(missing_ok=True)
+    return manifest
+
+
+def _run(directory, todo, name, cfg, root_seed, attrs, workers):
+    if not todo:
+        return
+    if workers == 1 or len(todo) == 1:
+        for rec in todo:
+            yield build_label_shard(directory, rec, name, cfg, root_seed, attrs)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=min(workers, len(todo)), return_as="generator_unordered")
+    yield from parallel(
+        delayed(build_label_shard)(directory, rec, name, cfg, root_seed, attrs) for rec in todo
+    )
