@@ -5,6 +5,8 @@
 # back-to-back steel racks, 2 x 7 bays, 4 levels, 3.5 m aisles, a 4 m central cross corridor,
 # goods of cardboard/wood/metal whose fill follows a 60 s sinusoid, people, AGVs and forklifts).
 # Override any key on the command line: `whgen scenes --preset quickstart racks.rows=6`.
+# `labels` name the label sets `whgen label DIR` builds when run without options (radio:
+# transmitters `corner` = (1, 1) m or `center`, 0.5 m under the ceiling, 5 dBm, 3.5 GHz).
 # `whgen presets` lists these with their descriptions. Loaded with yaml.safe_load only.
 
 presets:
@@ -15,6 +17,8 @@ presets:
     augment: {variants: 1}
     render: {resolution: 128, dtype: float16}
     storage: {samples_per_shard: 60}
+    labels:
+      tx-corner: {tx: [corner]}
 
   mapvit-stage1:
     description: "paper stage 1: 10k linked frames (50 sequences x 200 frames, 1 s apart), 9:1 split by sequence"
@@ -30,12 +34,17 @@ presets:
     sequences: {scenes: 1000, frames: 1, test_fraction: 0.1}
     render: {resolution: 128, dtype: float16}
     storage: {samples_per_shard: 100}
+    labels:
+      tx-corner: {tx: [corner]}
+      tx-center: {tx: [center]}
 
   mapvit-ood:
     <<: *stage2
     description: "paper OOD test: like mapvit-stage2 (other scenes) with every rack in areas 1 and 4 removed"
     seed: 3
     ood: {remove_racks_in: [area1, area4]}
+    labels:
+      tx-corner: {tx: [corner]}
 
   fewshot:
     description: "transfer experiments: 60 independent scenes (50 train + 10 test), as in the paper's 50-sample runs"
@@ -43,3 +52,5 @@ presets:
     sequences: {scenes: 60, frames: 1, test_fraction: 0.166667}
     render: {resolution: 128, dtype: float16}
     storage: {samples_per_shard: 60}
+    labels:
+      tx-corner: {tx: [corner]}

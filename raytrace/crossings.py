@@ -48,6 +48,8 @@ class Crossings:
     blocked : (n,) bool
         Per segment: the search stopped at an entry into one of ``stop_materials``; intervals
         after that point are not reported.
+    truncated : (n,) bool
+        Per segment: the search stopped after ``max_hits`` surface hits.
     n_segments : int
     """
 
@@ -60,6 +62,7 @@ class Crossings:
     parallel: np.ndarray
     normal_in: np.ndarray
     blocked: np.ndarray
+    truncated: np.ndarray
     n_segments: int
 
     @property
@@ -72,8 +75,8 @@ class Crossings:
         return np.bincount(self.segment, minlength=self.n_segments)
 
     def clear(self) -> np.ndarray:
-        """(n,) bool: segments crossing no solid and not blocked."""
-        return (self.count() == 0) & ~self.blocked
+        """(n,) bool: segments crossing no solid (and not blocked or truncated)."""
+        return (self.count() == 0) & ~self.blocked & ~self.truncated
 
 
 def check_segments(origins, ends):
@@ -95,8 +98,9 @@ def check_segments(origins, ends):
 
 
 def pair_hits(
-    n, seg, t, tri, directions, lengths, face_normals, face_material, face_solid, blocked
-):
+    n, seg, t, tri, directions, lengths, face_normals, face_material, face_solid, blocked,
+    truncated=None,
+):  # fmt: skip
     """Pair raw hits into per-solid intervals.
 
     Parameters
@@ -108,8 +112,9 @@ def pair_hits(
         increasing ``t`` (segments may interleave).
     directions : (n, 3) unit directions; lengths : (n,) segment lengths.
     face_normals, face_material, face_solid : per-triangle arrays of the mesh.
-    blocked : (n,) bool
+    blocked, truncated : (n,) bool
     """
+    truncated = np.zeros(n, dtype=bool) if truncated is None else np.asarray(truncated, dtype=bool)
     seg = np.asarray(seg, dtype=np.int64)
     tri = np.asarray(tri, dtype=np.int64)
     t = np.asarray(t, dtype=np.float64)
@@ -169,6 +174,7 @@ def pair_hits(
         parallel=parallel[o],
         normal_in=n_in[o],
         blocked=np.asarray(blocked, dtype=bool),
+        truncated=truncated,
         n_segments=int(n),
     )
 

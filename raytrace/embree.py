@@ -93,7 +93,7 @@ class EmbreeCaster:
         out[todo] = np.asarray(res) != -1
         return out
 
-    def crossings(self, origins, ends, stop_materials=()) -> Crossings:
+    def crossings(self, origins, ends, stop_materials=(), max_hits=None) -> Crossings:
         """Every entry into and exit from a closed solid along each segment.
 
         Casts repeatedly, stepping :data:`~raytrace.crossings.SELF_HIT_OFFSET_M` past each hit.
@@ -104,19 +104,33 @@ class EmbreeCaster:
         stop_materials : iterable of int
             Stop following a segment at its first entry into one of these materials (an opaque
             material: nothing behind it matters); the segment is marked ``blocked``.
+        max_hits : int, optional
+            Stop following a segment after this many surface hits; it is marked ``truncated``
+            (for callers that discard such paths anyway).
         """
         o, d, length = check_segments(origins, ends)
         n = len(o)
         stop = np.isin(self.mesh.material, np.asarray(list(stop_materials), dtype=np.int16))
+        limit = (
+            MAX_HITS_PER_SEGMENT if max_hits is None else min(int(max_hits), MAX_HITS_PER_SEGMENT)
+        )
         blocked = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
         segs, ts, tris = [], [], []
+        # Work in the shifted float32 frame Embree uses; t accumulates in float64.
+        o32 = (o - self._offset).astype(_EMBREE_DTYPE)
+        d32 = d.astype(_EMBREE_DTYPE)
         t = np.zeros(n)
         active = np.flatnonzero(length > 0) if self.mesh.n_triangles else np.zeros(0, np.int64)
-        for _ in range(MAX_HITS_PER_SEGMENT):
+        for i in range(limit + 1):
             if not len(active):
                 break
-            start = o[active] + t[active, None] * d[active]
-            res = self.raw_first_hit(*self.prepare(start, d[active], length[active] - t[active]))
+            if i == limit:
+                truncated[active] = True
+                break
+            start = o32[active] + (t[active, None] * d32[active]).astype(_EMBREE_DTYPE)
+            far = np.minimum(length[active] - t[active], _EMBREE_TFAR_MAX).astype(_EMBREE_DTYPE)
+            res = self.raw_first_hit(start, d32[active], far)
             tri = res["primID"]
             hit = tri != -1
             active, tri = active[hit], tri[hit].astype(np.int64)
@@ -135,7 +149,7 @@ class EmbreeCaster:
         cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
         return pair_hits(
             n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
-            self._face_normals, self.mesh.material, self.mesh.solid, blocked,
+            self._face_normals, self.mesh.material, self.mesh.solid, blocked, truncated,
         )  # fmt: skip
 
     def prepare(self, origins, directions, max_distance_m):

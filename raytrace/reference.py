@@ -83,13 +83,14 @@ class NumpyCaster:
             out[sl] = inside.any(axis=1)
         return out
 
-    def crossings(self, origins, ends, stop_materials=()) -> Crossings:
+    def crossings(self, origins, ends, stop_materials=(), max_hits=None) -> Crossings:
         """All intersections in one pass per block of segments; see
         :meth:`EmbreeCaster.crossings`."""
         o, d, length = check_segments(origins, ends)
         n = len(o)
         stop = np.isin(self.mesh.material, np.asarray(list(stop_materials), dtype=np.int16))
         blocked = np.zeros(n, dtype=bool)
+        truncated = np.zeros(n, dtype=bool)
         segs, ts, tris = [], [], []
         for start in range(0, n, self._chunk):
             sl = slice(start, start + self._chunk)
@@ -104,13 +105,18 @@ class NumpyCaster:
             r, tri = _drop_edge_duplicates(r, t[r, tri], tri, self.mesh.solid)
             by_t = np.lexsort((t[r, tri], r))  # pair_hits wants each segment's hits in t order
             r, tri = r[by_t], tri[by_t]
+            if max_hits is not None:
+                rank = np.arange(len(r)) - np.searchsorted(r, r)  # position along its segment
+                over = rank >= max_hits
+                truncated[np.unique(r[over]) + start] = True
+                r, tri = r[~over], tri[~over]
             segs.append(r + start)
             ts.append(t[r, tri])
             tris.append(tri)
         cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
         return pair_hits(
             n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
-            self._face_normals, self.mesh.material, self.mesh.solid, blocked,
+            self._face_normals, self.mesh.material, self.mesh.solid, blocked, truncated,
         )  # fmt: skip
 
     def _all_hits(self, o, d):

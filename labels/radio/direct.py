@@ -23,7 +23,9 @@ class DirectPaths:
 def direct_paths(scene, tx, rx, config, eta_table, opaque) -> DirectPaths:
     """Deterministic (noise-free) direct path from ``tx`` to every receiver ``rx`` (n, 3)."""
     start = np.broadcast_to(np.asarray(tx.position_m, dtype=np.float64), rx.shape)
-    cross = scene.caster.crossings(start, rx, stop_materials=opaque)
+    cross = scene.caster.crossings(
+        start, rx, stop_materials=opaque, max_hits=2 * config.max_crossings + 1
+    )
     power, field_t = path_transmission(
         cross,
         eta_table,

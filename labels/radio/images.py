@@ -79,14 +79,20 @@ def image_paths(scene, tx, rx, config, eta_table, opaque):
         power = np.ones(len(idx))
         fld = np.ones(len(idx), dtype=np.complex128)
         for a, b in zip(chain[:-1], chain[1:]):
-            d, length = unit(b - a)
-            start = a + PLANE_CLEARANCE_M * d
-            end = b - PLANE_CLEARANCE_M * d
-            cross = scene.caster.crossings(start, end, stop_materials=opaque)
+            alive = np.flatnonzero(power > 0)  # a leg blocked already decides the path
+            if not len(alive):
+                break
+            d, _ = unit(b[alive] - a[alive])
+            start = a[alive] + PLANE_CLEARANCE_M * d
+            end = b[alive] - PLANE_CLEARANCE_M * d
+            cross = scene.caster.crossings(
+                start, end, stop_materials=opaque, max_hits=2 * config.max_crossings + 1
+            )
             pw, fl = path_transmission(cross, eta_table, config.frequency_hz,
                                        enabled=config.transmission, max_crossings=config.max_crossings)  # fmt: skip
-            power *= pw
-            fld *= fl
+            power[alive] *= pw
+            fld[alive] *= fl
+        fld[power == 0] = 0.0
         for j, i in enumerate(seq):
             plane = planes[i]
             d_in, _ = unit(chain[j + 1] - chain[j])

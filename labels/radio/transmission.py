@@ -46,7 +46,7 @@ def path_transmission(
     power = np.ones(n)
     field = np.ones(n, dtype=np.complex128)
     count = cross.count()
-    dead = cross.blocked.copy()
+    dead = cross.blocked | cross.truncated
     if not enabled:
         dead |= count > 0
     if max_crossings is not None:
