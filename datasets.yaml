@@ -6,7 +6,8 @@
 # goods of cardboard/wood/metal whose fill follows a 60 s sinusoid, people, AGVs and forklifts).
 # Override any key on the command line: `whgen scenes --preset quickstart racks.rows=6`.
 # `labels` name the label sets `whgen label DIR` builds when run without options (radio:
-# transmitters `corner` = (1, 1) m or `center`, 0.5 m under the ceiling, 5 dBm, 3.5 GHz).
+# transmitters `corner` = (1, 1) m or `center`, 0.5 m under the ceiling, 5 dBm, 3.5 GHz;
+# light: four lamps along the central corridor; heat: three sources; see the README).
 # `whgen presets` lists these with their descriptions. Loaded with yaml.safe_load only.
 
 presets:
@@ -19,6 +20,8 @@ presets:
     storage: {samples_per_shard: 60}
     labels:
       tx-corner: {tx: [corner]}
+      light: {kind: light}
+      heat: {kind: heat}
 
   mapvit-stage1:
     description: "paper stage 1: 10k linked frames (50 sequences x 200 frames, 1 s apart), 9:1 split by sequence"
@@ -37,6 +40,8 @@ presets:
     labels:
       tx-corner: {tx: [corner]}
       tx-center: {tx: [center]}
+      light: {kind: light}
+      heat: {kind: heat}
 
   mapvit-ood:
     <<: *stage2
@@ -54,3 +59,5 @@ presets:
     storage: {samples_per_shard: 60}
     labels:
       tx-corner: {tx: [corner]}
+      light: {kind: light}
+      heat: {kind: heat}

@@ -157,3 +157,39 @@ def test_corrupted_scene_shard_and_missing_dataset(dataset, tmp_path):
     assert "radio" not in read_manifest(dataset)["labels"]
     result = run("label", tmp_path / "nothing-here")
     assert result.exit_code == 1 and "no manifest" in result.output
+
+
+def test_light_and_heat_labels_end_to_end(dataset):
+    result = run("label", dataset, "--labels", "light,heat")
+    assert result.exit_code == 0, result.output
+    m = read_manifest(dataset)
+    assert m["labels"]["light"]["kind"] == "light" and len(m["labels"]["light"]["lights"]) == 4
+    assert len(m["labels"]["heat"]["sources"]) == 3
+    rec = m["labels"]["heat"]["shards"][0]
+    with h5py.File(dataset / rec["file"], "r") as f:
+        t = f["temperature_c"][...]
+        valid = f["valid"][...].astype(bool)
+        assert np.nanmin(t) >= 20.0 - 1e-4 and np.isnan(t[~valid]).all()
+        assert f.attrs["temperature_min_c"] == 20.0
+        assert 0 <= f["temperature_norm"][...].min() and f["temperature_norm"][...].max() <= 1
+    rec = m["labels"]["light"]["shards"][0]
+    with h5py.File(dataset / rec["file"], "r") as f:
+        e = f["illuminance_lux"][...]
+        assert np.nanmax(e) > 10 and np.nanmin(e) >= 0
+        assert json.loads(f.attrs["units_json"])["illuminance_lux"] == "lx"
+    bad = run("label", dataset, "--labels", "light", "--tx", "corner")
+    assert bad.exit_code == 2 and "--tx: applies to radio labels" in bad.output
+    bad = run("label", dataset, "--labels", "heat", "--name", "h2", "sources_frac=[[1.5, 0.5]]")
+    assert bad.exit_code == 2 and "labels.h2.sources_frac[0]" in bad.output
+    bad = run("label", dataset, "--labels", "sonar")
+    assert bad.exit_code == 2 and "unknown label kind" in bad.output
+
+
+def test_preset_label_sets_are_built_by_default(tmp_path, presets_file):
+    text = presets_file.read_text() + "    labels:\n      l1: {kind: light}\n      h1: {kind: heat, power_w_per_m: 10}\n"
+    presets_file.write_text(text)
+    out = tmp_path / "ds"
+    assert run("scenes", "--preset", "tiny", "--presets", presets_file, "--out", out, "sequences.frames=1").exit_code == 0
+    result = run("label", out)
+    assert result.exit_code == 0, result.output
+    assert set(read_manifest(out)["labels"]) == {"l1", "h1"}

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from .configbase import Config
-from .labelconfig import LABEL_NAME, RadioLabelConfig
+from .labelconfig import LABEL_NAME, LabelSetConfig
 from .scene import MATERIALS
 
 
@@ -332,7 +332,7 @@ class DatasetConfig(Config):
     sequences: SequenceConfig = field(default_factory=SequenceConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
     storage: StorageConfig = field(default_factory=StorageConfig)
-    labels: dict[str, RadioLabelConfig] = field(default_factory=dict)
+    labels: dict[str, LabelSetConfig] = field(default_factory=dict)
 
     def _problems(self):
         if not 0 <= self.seed < 2**63:

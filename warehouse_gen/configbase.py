@@ -128,6 +128,26 @@ def _convert(tp, value, key: str, problems: list, base=None):
                 return _BAD
             out[k] = _convert(args[1], v, join_key(key, k), problems)
         return _BAD if any(o is _BAD for o in out.values()) else out
+    if origin in (typing.Union, types.UnionType) and all(
+        isinstance(a, type) and issubclass(a, Config) for a in args
+    ):
+        # A tagged union of configs: pick the member by its ``kind`` (default: the first).
+        kinds = {_field_default(_fields(a)["kind"]): a for a in args}
+        kind = (
+            value.get("kind", next(iter(kinds)))
+            if isinstance(value, Mapping)
+            else next(iter(kinds))
+        )
+        if kind not in kinds:
+            problems.append(
+                (
+                    join_key(key, "kind"),
+                    f"expected one of {', '.join(map(repr, kinds))}, got {_describe(kind)}",
+                )
+            )
+            return _BAD
+        member = kinds[kind]
+        return _from_dict(member, value, key, problems, base if isinstance(base, member) else None)
     if origin in (typing.Union, types.UnionType) and type(None) in args:
         if value is None:
             return None
@@ -155,6 +175,10 @@ def from_dict(cls, data, key: str = ""):
     if problems:
         raise ConfigError(problems)
     return result
+
+
+def _fields(cls) -> dict:
+    return {f.name: f for f in dataclasses.fields(cls)}
 
 
 def _field_default(f):

@@ -35,6 +35,8 @@ def dataset_info(directory) -> dict:
                 "samples": sum(r.get("samples", 0) for r in entry.get("shards", [])),
                 "transmitters_m": [t.get("position_m") for t in entry.get("transmitters", [])],
                 "frequency_hz": entry.get("label_config", {}).get("frequency_hz"),
+                "lights_m": [t.get("position_m") for t in entry.get("lights", [])],
+                "sources_m": [t.get("position_m") for t in entry.get("sources", [])],
             }
             for name, entry in sorted(m.get("labels", {}).items())
         },
@@ -62,10 +64,14 @@ def format_info(info: dict) -> str:
     if not info["labels"]:
         lines.append("labels       none")
     for name, entry in info["labels"].items():
-        tx = "; ".join(",".join(f"{v:g}" for v in p) for p in entry["transmitters_m"])
+        where = {"radio": "transmitters_m", "light": "lights_m", "heat": "sources_m"}.get(
+            entry["kind"]
+        )
+        pts = "; ".join(",".join(f"{v:g}" for v in p) for p in entry.get(where) or [])
+        extra = f", {entry['frequency_hz'] / 1e9:g} GHz" if entry.get("frequency_hz") else ""
+        what = {"radio": "tx", "light": "lights", "heat": "sources"}.get(entry["kind"], "at")
         lines.append(
-            f"labels       {name}: {entry['kind']}, {entry['samples']} maps, "
-            f"{entry['frequency_hz'] / 1e9:g} GHz, tx at {tx} m"
+            f"labels       {name}: {entry['kind']}, {entry['samples']} maps{extra}, {what} at {pts} m"
         )
     return "\n".join(lines)
 

@@ -19,7 +19,7 @@ import numpy as np
 from . import __version__
 from .configbase import ConfigError, from_dict
 from .errors import DatasetExistsError, ShardError, WhgenError
-from .labelconfig import LABEL_NAME, RadioLabelConfig
+from .labelconfig import LABEL_KINDS, LABEL_NAME
 from .labelscene import label_scene
 from .manifest import (
     MANIFEST,
@@ -36,14 +36,6 @@ from .storage import SCHEMA_VERSION, TMP_SUFFIX, sha256_file
 LABELS_DIR = "labels"
 JOURNAL = ".whgen-progress.jsonl"
 
-RADIO_UNITS = {
-    "rss_dbm": "dBm",
-    "path_gain_db": "dB",
-    "rqmap": "dimensionless in [0, 1]",
-    "los": "bool (uint8)",
-    "valid": "bool (uint8)",
-}
-
 
 @dataclass(frozen=True)
 class LabelRecord:
@@ -57,21 +49,58 @@ class LabelRecord:
         return dict(self.__dict__)
 
 
-def resolve_label_sets(manifest: dict, *, name=None, tx=(), frequency_hz=None, overrides=()):
-    """Label sets to build: the preset's (``config.labels``) when nothing is asked, else one set
-    ``name`` (default ``radio``) from the preset's set of that name (or defaults) plus options."""
+def resolve_label_sets(
+    manifest: dict, *, kinds=None, name=None, tx=(), frequency_hz=None, overrides=()
+):
+    """Label sets to build.
+
+    - No options: the preset's sets (``config.labels``) of the requested ``kinds`` (all kinds if
+      ``kinds`` is None); a requested kind without a preset set gets a default set named after
+      the kind; with neither, one default ``radio`` set.
+    - ``name``, ``tx``, ``frequency_hz`` or ``overrides``: one set ``name`` (default: the kind)
+      of the single requested kind, from the preset's set of that name (or defaults) plus them.
+    """
     preset_sets = manifest.get("config", {}).get("labels", {}) or {}
-    if name is None and not tx and frequency_hz is None and not overrides:
-        bodies = preset_sets or {"radio": {}}
+    kinds = list(kinds) if kinds else None
+    for k in kinds or ():
+        if k not in LABEL_KINDS:
+            raise ConfigError(
+                [("--labels", f"unknown label kind {k!r} (known: {', '.join(LABEL_KINDS)})")]
+            )
+    single = name is not None or tx or frequency_hz is not None or overrides
+    if not single:
+        if kinds is None:
+            bodies = dict(preset_sets) or {"radio": {"kind": "radio"}}
+        else:
+            bodies = {n: b for n, b in preset_sets.items() if b.get("kind", "radio") in kinds}
+            for k in kinds:
+                if not any(b.get("kind", "radio") == k for b in bodies.values()):
+                    bodies[k] = {"kind": k}
     else:
-        name = name or "radio"
+        if kinds is not None and len(kinds) != 1:
+            raise ConfigError(
+                [
+                    (
+                        "--labels",
+                        "name one label kind when giving --name, --tx, --frequency-hz or KEY=VALUE",
+                    )
+                ]
+            )
+        name = name or (kinds[0] if kinds else "radio")
         body = dict(preset_sets.get(name, {}))
+        kind = body.get("kind") or (kinds[0] if kinds else "radio")
+        if kinds and kind != kinds[0]:
+            raise ConfigError([(f"labels.{name}", f"is a {kind} label set, not {kinds[0]}")])
+        body["kind"] = kind
         if tx:
+            if kind != "radio":
+                raise ConfigError([("--tx", f"applies to radio labels, not {kind}")])
             body["tx"] = list(tx)
         if frequency_hz is not None:
+            if kind != "radio":
+                raise ConfigError([("--frequency-hz", f"applies to radio labels, not {kind}")])
             body["frequency_hz"] = frequency_hz
-        body = apply_overrides(body, overrides, f"labels.{name}")
-        bodies = {name: body}
+        bodies = {name: apply_overrides(body, overrides, f"labels.{name}")}
     out, problems = {}, []
     for key, body in bodies.items():
         if not LABEL_NAME.match(str(key)):
@@ -79,8 +108,14 @@ def resolve_label_sets(manifest: dict, *, name=None, tx=(), frequency_hz=None, o
                 (f"labels.{key}", "label-set names may hold letters, digits, '-' and '_' only")
             )
             continue
+        cls = LABEL_KINDS.get(body.get("kind", "radio")) if isinstance(body, dict) else None
+        if cls is None:
+            problems.append(
+                (f"labels.{key}.kind", f"unknown label kind (known: {', '.join(LABEL_KINDS)})")
+            )
+            continue
         try:
-            out[key] = from_dict(RadioLabelConfig, body, f"labels.{key}")
+            out[key] = from_dict(cls, body, f"labels.{key}")
         except ConfigError as err:
             problems.extend(err.problems)
     if problems:
@@ -92,40 +127,22 @@ def _scene_path(directory: Path, rec: dict) -> Path:
     return directory / rec["file"]
 
 
-def _settings(cfg: RadioLabelConfig, room) -> dict:
-    import dataclasses
-
-    return {
-        "label_config": cfg.to_dict(),
-        "transmitters": [dataclasses.asdict(t) for t in cfg.transmitters(room)],
-        "radio_config": {
-            k: v for k, v in dataclasses.asdict(cfg.radio_config()).items() if k != "seed"
-        },
-        "sbr_seed": "SeedSequence(root_seed, spawn_key=(3, sample_index))",
-    }
-
-
-def preflight(directory: Path, manifest: dict, cfg: RadioLabelConfig) -> None:
-    """Check the first scene with the label settings (transmitters, materials, frequency) before
-    anything is written."""
-    from labels.radio.solver import check_inputs
-
+def preflight(directory: Path, manifest: dict, cfg) -> None:
+    """Check the first scene with the label settings (transmitters, lights, materials,
+    frequency) before anything is written."""
     from .storage import read_scenes
 
     if not manifest.get("shards"):
         raise WhgenError(f"{directory}: the dataset has no scene shards")
     first = _scene_path(directory, manifest["shards"][0])
     scene = read_scenes(first, [0])[0]
-    check_inputs(label_scene(scene), cfg.transmitters(scene.room_size_m), cfg.radio_config())
+    cfg.check(label_scene(scene), scene.room_size_m)
 
 
-def build_label_shard(
-    directory, scene_rec: dict, name: str, cfg: RadioLabelConfig, root_seed, attrs
-):
+def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, attrs):
     """Label one scene shard (verified against its manifest checksum first); returns its record."""
     import h5py
 
-    from labels.radio import label_radio
     from raytrace import GridSpec
 
     from .storage import read_scenes
@@ -144,20 +161,13 @@ def build_label_shard(
         raise ShardError(f"{src}: not a readable whgen scene shard ({err})") from err
     scenes = read_scenes(src)
     n = len(scenes)
-    maps = {
-        k: np.empty((n,) + grid.shape, np.float32) for k in ("rss_dbm", "path_gain_db", "rqmap")
-    }
-    masks = {k: np.empty((n,) + grid.shape, np.uint8) for k in ("los", "valid")}
-    txs = cfg.transmitters(scenes[0].room_size_m) if scenes else []
-    radio = cfg.radio_config()
+    arrays = {k: np.empty((n,) + grid.shape, dtype) for k, dtype in cfg.FIELDS.items()}
     for j, scene in enumerate(scenes):
-        result = label_radio(
-            label_scene(scene), txs, grid, radio, rng=label_rng(root_seed, int(index[j]))
+        result = cfg.compute(
+            label_scene(scene), grid, scene.room_size_m, label_rng(root_seed, int(index[j]))
         )
-        for k in maps:
-            maps[k][j] = getattr(result, k)
-        masks["los"][j] = result.los
-        masks["valid"][j] = result.valid
+        for k in arrays:
+            arrays[k][j] = result[k]
     out_dir = directory / LABELS_DIR / name
     path = out_dir / scene_rec["file"]
     tmp = path.with_name(path.name + TMP_SUFFIX)
@@ -165,7 +175,7 @@ def build_label_shard(
     filters = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
     try:
         with h5py.File(tmp, "w", libver=("earliest", "v110")) as f:
-            for k, v in {**maps, **masks}.items():
+            for k, v in arrays.items():
                 f.create_dataset(k, data=v, chunks=(1, h, w), **filters)
             f.create_dataset("sample_index", data=index.astype(np.int64), fletcher32=True)
             for key, value in attrs.items():
@@ -186,7 +196,7 @@ def build_label_shard(
 
 def label_dataset(
     directory,
-    label_sets: dict[str, RadioLabelConfig],
+    label_sets: dict,
     *,
     workers: int = 1,
     overwrite: bool = False,
@@ -200,7 +210,7 @@ def label_dataset(
         raise WhgenError(f"workers must be >= 1, got {workers}")
     room = manifest["room_size_m"]
     for name, cfg in label_sets.items():
-        settings = _settings(cfg, room)
+        settings = cfg.settings(room)
         digest = config_digest({"scenes": manifest["config_sha256"], **settings})
         existing = manifest.get("labels", {}).get(name)
         out_dir = directory / LABELS_DIR / name
@@ -248,9 +258,8 @@ def label_dataset(
             "label_settings_json": settings,
             "config_sha256": digest,
             "grid_json": manifest["grid"],
-            "rss_floor_dbm": cfg.rss_floor_dbm,
-            "rss_max_dbm": cfg.rss_max_dbm,
-            "units_json": RADIO_UNITS,
+            "units_json": cfg.UNITS,
+            **cfg.range_attrs(),
         }
         for rec in _run(directory, todo, name, cfg, manifest["root_seed"], attrs, workers):
             done[rec.scene_file] = rec

@@ -1,4 +1,4 @@
-"""``whgen label DIR``: radio labels for every scene of a dataset."""
+"""``whgen label DIR``: radio, illumination and temperature labels for every scene."""
 
 from __future__ import annotations
 
@@ -17,48 +17,43 @@ from .options import BadInput, overwrite_option, translate_errors, workers_optio
 @click.option(
     "--labels",
     "kinds",
-    default="radio",
-    show_default=True,
-    help="Label kinds to build (comma-separated); this version builds radio.",
+    default=None,
+    help="Label kinds, comma-separated: radio, light, heat (default: the preset's label sets).",
 )
 @click.option(
-    "--tx",
-    "tx",
-    multiple=True,
-    help="Transmitter: corner, center or X,Y,Z in metres (repeat for several).",
+    "--tx", "tx", multiple=True, help="Transmitter: corner, center or X,Y,Z in metres (repeatable)."
 )
 @click.option("--frequency-hz", type=float, default=None, help="Carrier frequency [Hz].")
 @click.option(
-    "--name", default=None, help="Label-set name (default: the preset's sets, else 'radio')."
+    "--name", default=None, help="Label-set name (default: the preset's sets, else the kind)."
 )
 @workers_option
 @overwrite_option
 @click.argument("overrides", nargs=-1)
 @translate_errors
 def label(directory, kinds, tx, frequency_hz, name, workers, overwrite, overrides):
-    """Label the scenes in DIRECTORY (radio quality maps); scene shards are not modified.
+    """Label the scenes in DIRECTORY; scene shards are not modified.
 
     With no options, builds the label sets of the dataset's preset (or one default set named
-    'radio': corner transmitter, 5 dBm, 3.5 GHz). OVERRIDES are KEY=VALUE settings of the
-    label set, e.g. sbr_rays=0 image_order=2 rx_height_m=1.0. Resumable like `whgen scenes`.
+    'radio': corner transmitter, 5 dBm, 3.5 GHz). --labels radio,light,heat picks kinds (a kind
+    the preset lacks gets a default set named after it). OVERRIDES are KEY=VALUE settings of one
+    label set, e.g. sbr_rays=0 image_order=2 (radio) or intensity_cd=8000 (light). Resumable like
+    `whgen scenes`.
     """
-    wanted = [k.strip() for k in kinds.split(",") if k.strip()]
-    unknown = [k for k in wanted if k != "radio"]
-    if unknown or not wanted:
-        raise BadInput(
-            f"--labels: unknown label kind(s) {', '.join(unknown) or '(none)'}; this version builds: radio"
-        )
+    wanted = None
+    if kinds is not None:
+        wanted = [k.strip() for k in kinds.split(",") if k.strip()]
+        if not wanted:
+            raise BadInput("--labels: name at least one kind (radio, light, heat)")
     manifest = read_manifest(directory)
     sets = resolve_label_sets(
-        manifest, name=name, tx=tx, frequency_hz=frequency_hz, overrides=overrides
+        manifest, kinds=wanted, name=name, tx=tx, frequency_hz=frequency_hz, overrides=overrides
     )
     bars = {}
 
     def on_plan(set_name, total, todo):
         if todo < total:
-            click.echo(
-                f"{set_name}: resuming, {total - todo} of {total} shards already labelled", err=True
-            )
+            click.echo(f"{set_name}: resuming, {total - todo} of {total} shards done", err=True)
         bars[set_name] = click.progressbar(length=todo, label=f"labels {set_name}", file=sys.stderr)
         bars[set_name].__enter__()
 
@@ -66,11 +61,17 @@ def label(directory, kinds, tx, frequency_hz, name, workers, overwrite, override
         bars[set_name].update(1)
 
     try:
-        manifest = label_dataset(directory, sets, workers=workers, overwrite=overwrite,
-                                 on_plan=on_plan, on_shard=on_shard)  # fmt: skip
+        manifest = label_dataset(
+            directory,
+            sets,
+            workers=workers,
+            overwrite=overwrite,
+            on_plan=on_plan,
+            on_shard=on_shard,
+        )
     finally:
         for bar in bars.values():
             bar.__exit__(None, None, None)
-    for set_name in sets:
+    for set_name, cfg in sets.items():
         n = sum(r["samples"] for r in manifest["labels"][set_name]["shards"])
-        click.echo(f"{set_name}: {n} radio maps in {directory}/labels/{set_name}", err=True)
+        click.echo(f"{set_name}: {n} {cfg.kind} maps in {directory}/labels/{set_name}", err=True)
