@@ -32,11 +32,11 @@ def plain_laplacian_seconds(n: int) -> float:
     return time.perf_counter() - t0
 
 
-def timed(fn, repeat=3):
+def timed(label_cfg, scene, grid, room, repeat=3):
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        fn()
+        label_cfg.compute(scene, grid, room, None)
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -52,9 +52,9 @@ def main():
         room = scene.room_size_m
         light, heat = LightLabelConfig(), HeatLabelConfig()
         if res == 256:
-            t_light = timed(lambda: light.compute(ls, grid, room, None))
+            t_light = timed(light, ls, grid, room)
             print(f"illumination 256 x 256, 4 lights: {t_light:.3f} s/map")
-        t_heat = timed(lambda: heat.compute(ls, grid, room, None))
+        t_heat = timed(heat, ls, grid, room)
         t_lap = min(plain_laplacian_seconds(res) for _ in range(3))
         print(
             f"heat {res} x {res}: {t_heat:.3f} s/map; plain Laplacian solve {t_lap:.3f} s; "

@@ -186,10 +186,25 @@ def test_light_and_heat_labels_end_to_end(dataset):
 
 
 def test_preset_label_sets_are_built_by_default(tmp_path, presets_file):
-    text = presets_file.read_text() + "    labels:\n      l1: {kind: light}\n      h1: {kind: heat, power_w_per_m: 10}\n"
+    text = (
+        presets_file.read_text()
+        + "    labels:\n      l1: {kind: light}\n      h1: {kind: heat, power_w_per_m: 10}\n"
+    )
     presets_file.write_text(text)
     out = tmp_path / "ds"
-    assert run("scenes", "--preset", "tiny", "--presets", presets_file, "--out", out, "sequences.frames=1").exit_code == 0
+    assert (
+        run(
+            "scenes",
+            "--preset",
+            "tiny",
+            "--presets",
+            presets_file,
+            "--out",
+            out,
+            "sequences.frames=1",
+        ).exit_code
+        == 0
+    )
     result = run("label", out)
     assert result.exit_code == 0, result.output
     assert set(read_manifest(out)["labels"]) == {"l1", "h1"}
