@@ -208,3 +208,17 @@ def test_preset_label_sets_are_built_by_default(tmp_path, presets_file):
     result = run("label", out)
     assert result.exit_code == 0, result.output
     assert set(read_manifest(out)["labels"]) == {"l1", "h1"}
+
+
+def test_a_dataset_without_scene_geometry_is_refused(dataset):
+    """A shard whose geometry is gone (manifest checksum updated to match): a clear error."""
+    m = read_manifest(dataset)
+    rec = m["shards"][0]
+    path = dataset / rec["file"]
+    with h5py.File(path, "a") as f:
+        del f["geometry"]
+    rec["bytes"], rec["sha256"] = path.stat().st_size, sha256_file(path)
+    (dataset / "manifest.json").write_text(json.dumps(m))
+    result = run("label", dataset, *FAST)
+    assert result.exit_code == 1 and "cannot read scene geometry" in result.output
+    assert path.name in result.output
