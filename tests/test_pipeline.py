@@ -92,7 +92,7 @@ def test_resume_rebuilds_only_the_deleted_shard(tmp_path, tiny):
     first = generate_dataset(tiny, tmp_path)
     victim = tmp_path / first["shards"][2]["file"]
     victim.unlink()
-    (tmp_path / "test-00000-of-00002.h5.tmp").write_bytes(b"half a shard")
+    (tmp_path / "test-00000-of-00002.h5.tmp-123-abcd").write_bytes(b"half a shard")
     plan = {}
     built = []
     again = generate_dataset(tiny, tmp_path, on_plan=lambda total, todo: plan.update(total=total, todo=todo),

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
+from .backends import run_tasks
 from .configbase import ConfigError, from_dict
 from .errors import DatasetExistsError, ShardError, WhgenError
 from .labelconfig import LABEL_KINDS, LABEL_NAME
@@ -29,9 +30,10 @@ from .manifest import (
     read_manifest,
     write_json_atomic,
 )
+from .pipeline import verify_written
 from .presets import apply_overrides
 from .seeding import label_rng
-from .storage import SCHEMA_VERSION, TMP_SUFFIX, sha256_file
+from .storage import SCHEMA_VERSION, remove_temp_files, sha256_file, temp_path
 
 LABELS_DIR = "labels"
 JOURNAL = ".whgen-progress.jsonl"
@@ -170,7 +172,7 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
             arrays[k][j] = result[k]
     out_dir = directory / LABELS_DIR / name
     path = out_dir / scene_rec["file"]
-    tmp = path.with_name(path.name + TMP_SUFFIX)
+    tmp = temp_path(path)
     h, w = grid.shape
     filters = {"compression": "gzip", "compression_opts": 4, "shuffle": True, "fletcher32": True}
     try:
@@ -200,6 +202,8 @@ def label_dataset(
     *,
     workers: int = 1,
     overwrite: bool = False,
+    backend: str = "local",
+    scheduler: str | None = None,
     on_plan: Callable[[str, int, int], None] | None = None,
     on_shard: Callable[[str, LabelRecord], None] | None = None,
 ) -> dict:
@@ -227,8 +231,7 @@ def label_dataset(
         ):
             shutil.rmtree(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        for p in out_dir.glob(f"*{TMP_SUFFIX}"):
-            p.unlink()
+        remove_temp_files(out_dir)
         journal = read_journal(out_dir, digest)
         if existing and existing.get("config_sha256") == digest:
             journal.update(
@@ -261,7 +264,11 @@ def label_dataset(
             "units_json": cfg.UNITS,
             **cfg.range_attrs(),
         }
-        for rec in _run(directory, todo, name, cfg, manifest["root_seed"], attrs, workers):
+        jobs = [(str(directory), rec, name, cfg, manifest["root_seed"], attrs) for rec in todo]
+        for rec in run_tasks(
+            build_label_shard, jobs, workers=workers, backend=backend, scheduler=scheduler
+        ):
+            verify_written(directory / rec.file, rec.bytes, rec.sha256)
             done[rec.scene_file] = rec
             append_journal(out_dir, dict(rec.to_dict(), config_sha256=digest))
             if on_shard:
@@ -276,18 +283,3 @@ def label_dataset(
         write_json_atomic(directory / MANIFEST, manifest)
         (out_dir / JOURNAL).unlink(missing_ok=True)
     return manifest
-
-
-def _run(directory, todo, name, cfg, root_seed, attrs, workers):
-    if not todo:
-        return
-    if workers == 1 or len(todo) == 1:
-        for rec in todo:
-            yield build_label_shard(directory, rec, name, cfg, root_seed, attrs)
-        return
-    from joblib import Parallel, delayed
-
-    parallel = Parallel(n_jobs=min(workers, len(todo)), return_as="generator_unordered")
-    yield from parallel(
-        delayed(build_label_shard)(directory, rec, name, cfg, root_seed, attrs) for rec in todo
-    )

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from . import __version__
 from .areas import area_rects_m
+from .backends import run_tasks
 from .config import DatasetConfig
 from .errors import DatasetExistsError, WhgenError
 from .generate import ShardTask, build_scene_shard, plan_shards, split_ranges
@@ -25,11 +26,12 @@ from .manifest import (
     read_journal,
     write_json_atomic,
 )
-from .storage import SCHEMA_VERSION, TMP_SUFFIX, ShardRecord, sha256_file
+from .storage import SCHEMA_VERSION, TMP_NAME, ShardRecord, remove_temp_files, sha256_file
 
 #: Files whgen owns in a dataset directory (what ``overwrite`` may delete).
 _OWNED = re.compile(
-    r"^(?:[a-z]+-\d{5}-of-\d{5}\.h5(?:\.tmp)?|manifest\.json(?:\.tmp)?|\.whgen-progress\.jsonl)$"
+    r"^(?:[a-z]+-\d{5}-of-\d{5}\.h5(?:\.tmp(?:-\d+-[0-9a-f]+)?)?"
+    r"|manifest\.json(?:\.tmp)?|\.whgen-progress\.jsonl)$"
 )
 
 DEPTH_UNITS = "height above floor / room height, dimensionless in [0, 1]"
@@ -89,7 +91,7 @@ def prepare_output(out: Path, digest: str, overwrite: bool) -> dict[str, dict]:
     journal = read_journal(out, digest)
     if journal:
         return journal
-    others = [p for p in out.iterdir() if not p.name.endswith(TMP_SUFFIX)]
+    others = [p for p in out.iterdir() if not TMP_NAME.search(p.name)]
     if others:
         raise DatasetExistsError(
             f"{out}: is not empty and holds no resumable run of this config "
@@ -124,6 +126,8 @@ def generate_dataset(
     preset: str | None = None,
     workers: int = 1,
     overwrite: bool = False,
+    backend: str = "local",
+    scheduler: str | None = None,
     on_plan: Callable[[int, int], None] | None = None,
     on_shard: Callable[[ShardRecord], None] | None = None,
 ) -> dict:
@@ -135,6 +139,8 @@ def generate_dataset(
         joblib worker processes (1 runs in this process). Output bytes do not depend on it.
     overwrite : bool
         Replace a different dataset in ``out_dir`` (only whgen's own files are deleted).
+    backend, scheduler : see :func:`warehouse_gen.backends.run_tasks` (``dask`` needs a
+        directory every worker can write to).
     on_plan : callable(total_shards, shards_to_build), optional
     on_shard : callable(ShardRecord), optional
         Called in the parent process as each shard finishes (progress bars).
@@ -151,9 +157,7 @@ def generate_dataset(
     if overwrite:
         for p in _owned_files(out):
             p.unlink()
-    for p in out.glob(f"*{TMP_SUFFIX}"):
-        if _OWNED.match(p.name):
-            p.unlink()  # half-written files of a killed run
+    remove_temp_files(out)  # half-written files of a killed run
     tasks = plan_shards(config)
     done = _verified(out, tasks, journal)
     todo = [t for t in tasks if t.file not in done]
@@ -161,7 +165,11 @@ def generate_dataset(
         on_plan(len(tasks), len(todo))
     if todo and (out / MANIFEST).exists():
         (out / MANIFEST).unlink()  # the dataset is no longer complete until rebuilt
-    for rec in _run(config, todo, out, attrs, workers):
+    jobs = [(config, t, str(out), attrs) for t in todo]
+    for rec in run_tasks(
+        build_scene_shard, jobs, workers=workers, backend=backend, scheduler=scheduler
+    ):
+        verify_written(out / rec.file, rec.bytes, rec.sha256)
         done[rec.file] = rec
         append_journal(out, dict(rec.to_dict(), config_sha256=digest))
         if on_shard:
@@ -172,17 +180,12 @@ def generate_dataset(
     return manifest
 
 
-def _run(config, todo, out, attrs, workers):
-    if not todo:
-        return
-    if workers == 1 or len(todo) == 1:
-        for task in todo:
-            yield build_scene_shard(config, task, out, attrs)
-        return
-    from joblib import Parallel, delayed
-
-    parallel = Parallel(n_jobs=min(workers, len(todo)), return_as="generator_unordered")
-    yield from parallel(delayed(build_scene_shard)(config, t, out, attrs) for t in todo)
+def verify_written(path: Path, size: int, sha256: str) -> None:
+    """The client's check of a shard a worker reports as written (shared filesystems lie)."""
+    if not path.is_file() or path.stat().st_size != size or sha256_file(path) != sha256:
+        raise WhgenError(
+            f"{path}: a worker reported this shard written, but it is missing or differs"
+        )
 
 
 def _manifest(config: DatasetConfig, attrs: dict, records: list[ShardRecord]) -> dict:

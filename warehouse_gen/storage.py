@@ -11,6 +11,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
+import secrets
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -39,6 +41,24 @@ SAMPLE_FIELDS = {
 GEOMETRY_CHUNK = 16384
 
 TMP_SUFFIX = ".tmp"
+#: A temporary file: ``NAME.tmp`` or ``NAME.tmp-<pid>-<hex>`` (one per writer, so that a task a
+#: cluster runs twice never has two writers in one file).
+TMP_NAME = re.compile(r"\.tmp(?:-\d+-[0-9a-f]+)?$")
+
+
+def temp_path(path: Path) -> Path:
+    """A temporary name next to ``path`` unique to this writer."""
+    return path.with_name(f"{path.name}{TMP_SUFFIX}-{os.getpid()}-{secrets.token_hex(4)}")
+
+
+def remove_temp_files(directory: Path) -> int:
+    """Delete the temporary files a killed run left in ``directory``; returns how many."""
+    n = 0
+    for p in directory.iterdir() if directory.is_dir() else ():
+        if p.is_file() and TMP_NAME.search(p.name):
+            p.unlink(missing_ok=True)
+            n += 1
+    return n
 
 
 def shard_name(split: str, index: int, count: int) -> str:
@@ -95,7 +115,7 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
     import h5py
 
     path = Path(path)
-    tmp = path.with_name(path.name + TMP_SUFFIX)
+    tmp = temp_path(path)
     counts = np.array([len(s) for s in scenes], dtype=np.int64)
     offsets = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     boxes = np.concatenate([s.boxes for s in scenes]) if scenes else np.zeros((0, 2, 3), np.float32)

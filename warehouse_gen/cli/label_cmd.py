@@ -9,7 +9,7 @@ import click
 from warehouse_gen.labelling import label_dataset, resolve_label_sets
 from warehouse_gen.manifest import read_manifest
 
-from .options import BadInput, overwrite_option, translate_errors, workers_option
+from .options import BadInput, backend_options, overwrite_option, translate_errors, workers_option
 
 
 @click.command()
@@ -28,10 +28,13 @@ from .options import BadInput, overwrite_option, translate_errors, workers_optio
     "--name", default=None, help="Label-set name (default: the preset's sets, else the kind)."
 )
 @workers_option
+@backend_options
 @overwrite_option
 @click.argument("overrides", nargs=-1)
 @translate_errors
-def label(directory, kinds, tx, frequency_hz, name, workers, overwrite, overrides):
+def label(
+    directory, kinds, tx, frequency_hz, name, workers, backend, scheduler, overwrite, overrides
+):
     """Label the scenes in DIRECTORY; scene shards are not modified.
 
     With no options, builds the label sets of the dataset's preset (or one default set named
@@ -65,6 +68,8 @@ def label(directory, kinds, tx, frequency_hz, name, workers, overwrite, override
             directory,
             sets,
             workers=workers,
+            backend=backend,
+            scheduler=scheduler,
             overwrite=overwrite,
             on_plan=on_plan,
             on_shard=on_shard,

@@ -42,6 +42,23 @@ def workers_option(f):
     )(f)
 
 
+def backend_options(f):
+    """``--backend`` and ``--scheduler``, shared by every command that runs shards."""
+    f = click.option(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="Address of a running Dask scheduler (implies --backend dask).",
+    )(f)
+    return click.option(
+        "--backend",
+        type=click.Choice(["local", "dask"]),
+        default="local",
+        show_default=True,
+        help="local: joblib processes; dask: a Dask cluster (--scheduler, or a temporary local one).",
+    )(f)
+
+
 def overwrite_option(f):
     return click.option(
         "--overwrite",

@@ -9,7 +9,13 @@ import click
 from warehouse_gen.pipeline import generate_dataset
 from warehouse_gen.presets import resolve_preset
 
-from .options import overwrite_option, presets_option, translate_errors, workers_option
+from .options import (
+    backend_options,
+    overwrite_option,
+    presets_option,
+    translate_errors,
+    workers_option,
+)
 
 
 @click.command()
@@ -24,11 +30,12 @@ from .options import overwrite_option, presets_option, translate_errors, workers
     help="Root seed (overrides the preset's).",
 )
 @workers_option
+@backend_options
 @overwrite_option
 @presets_option
 @click.argument("overrides", nargs=-1)
 @translate_errors
-def scenes(preset, out_dir, seed, workers, overwrite, presets_path, overrides):
+def scenes(preset, out_dir, seed, workers, backend, scheduler, overwrite, presets_path, overrides):
     """Generate scenes and depth maps into OUT.
 
     OVERRIDES are KEY=VALUE settings on top of the preset, e.g. racks.rows=6 render.resolution=64.
@@ -51,6 +58,8 @@ def scenes(preset, out_dir, seed, workers, overwrite, presets_path, overrides):
             config,
             out_dir,
             preset=preset,
+            backend=backend,
+            scheduler=scheduler,
             workers=workers,
             overwrite=overwrite,
             on_plan=on_plan,

@@ -1,0 +1,108 @@
+"""Where shard tasks run: this machine (joblib processes) or a Dask cluster.
+
+Every task is a pure function of its arguments (explicit seeds), writes one shard atomically
+into the shared output directory and returns its record; results arrive in completion order.
+The bytes written do not depend on the backend or the number of workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+from .errors import WhgenError
+
+BACKENDS = ("local", "dask")
+
+
+def run_tasks(
+    fn: Callable, tasks: list[tuple], *, workers: int = 1, backend: str = "local", scheduler=None
+) -> Iterator:
+    """Yield ``fn(*args)`` for every ``args`` in ``tasks``, in completion order.
+
+    Parameters
+    ----------
+    workers : int
+        Local processes (``local``), or workers of a temporary local Dask cluster (``dask``
+        without ``scheduler``).
+    backend : {"local", "dask"}
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); implies ``dask``.
+    """
+    if scheduler:
+        backend = "dask"
+    if backend not in BACKENDS:
+        raise WhgenError(f"unknown backend {backend!r} (choose {', '.join(BACKENDS)})")
+    if not tasks:
+        return
+    if backend == "local":
+        yield from _local(fn, tasks, workers)
+    else:
+        yield from _dask(fn, tasks, workers, scheduler)
+
+
+def _local(fn, tasks, workers):
+    if workers == 1 or len(tasks) == 1:
+        for args in tasks:
+            yield fn(*args)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=min(workers, len(tasks)), return_as="generator_unordered")
+    yield from parallel(delayed(fn)(*args) for args in tasks)
+
+
+def _dask(fn, tasks, workers, scheduler):
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise WhgenError(
+            "the dask backend needs dask[distributed]: pip install 'whgen[dask]'"
+        ) from None
+    cluster = None
+    try:
+        if scheduler:
+            try:
+                client = Client(scheduler, timeout="20s")
+            except (OSError, TimeoutError) as err:
+                raise WhgenError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
+        else:
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            )
+            client = Client(cluster)
+        with client:
+            check_versions(client)
+            futures = [client.submit(fn, *args, pure=False) for args in tasks]
+            for future in as_completed(futures):
+                yield future.result()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def check_versions(client) -> None:
+    """Refuse to run when a worker has another whgen (or another Python package set)."""
+    from . import __version__
+
+    def worker_version():
+        import warehouse_gen
+
+        return warehouse_gen.__version__
+
+    try:
+        found = client.run(worker_version)
+    except Exception as err:  # a worker without whgen raises ModuleNotFoundError remotely
+        raise WhgenError(f"Dask workers cannot run whgen ({type(err).__name__}: {err})") from None
+    if not found:
+        raise WhgenError("the Dask cluster has no workers")
+    bad = {addr: v for addr, v in found.items() if v != __version__}
+    if bad:
+        addr, v = next(iter(bad.items()))
+        raise WhgenError(
+            f"whgen version mismatch: this client runs {__version__}, worker {addr} runs {v} "
+            f"({len(bad)} of {len(found)} workers differ); install the same whgen everywhere"
+        )
+    try:
+        client.get_versions(check=True)
+    except ValueError as err:  # dask reports mismatched core packages
+        raise WhgenError(f"Dask cluster package mismatch: {str(err).splitlines()[0]}") from None
