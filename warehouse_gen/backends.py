@@ -62,7 +62,7 @@ def _dask(fn, tasks, workers, scheduler):
     try:
         if scheduler:
             try:
-                client = Client(scheduler, timeout="20s")
+                client = Client(scheduler, timeout="10s")
             except (OSError, TimeoutError) as err:
                 raise WhgenError(f"cannot reach the Dask scheduler at {scheduler}: {err}") from None
         else:

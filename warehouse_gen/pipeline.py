@@ -163,8 +163,8 @@ def generate_dataset(
     todo = [t for t in tasks if t.file not in done]
     if on_plan:
         on_plan(len(tasks), len(todo))
-    if todo and (out / MANIFEST).exists():
-        (out / MANIFEST).unlink()  # the dataset is no longer complete until rebuilt
+    # An existing manifest of this config stays until the new one replaces it: it still holds
+    # the checksums of the good shards if this run is interrupted too.
     jobs = [(config, t, str(out), attrs) for t in todo]
     for rec in run_tasks(
         build_scene_shard, jobs, workers=workers, backend=backend, scheduler=scheduler

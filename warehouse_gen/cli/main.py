@@ -10,6 +10,7 @@ from .info_cmd import info
 from .label_cmd import label
 from .presets_cmd import presets
 from .scenes_cmd import scenes
+from .verify_cmd import verify
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -22,3 +23,4 @@ main.add_command(scenes)
 main.add_command(presets)
 main.add_command(info)
 main.add_command(label)
+main.add_command(verify)

@@ -1,0 +1,34 @@
+"""``whgen verify DIR``: check every shard against the manifest."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import click
+
+from warehouse_gen.verify import verify_dataset
+
+from .options import json_option, translate_errors
+
+
+@click.command()
+@click.argument("directory", type=click.Path(file_okay=False))
+@json_option
+@translate_errors
+def verify(directory, as_json):
+    """Check every shard in DIRECTORY against the manifest (existence, size, sha256, schema,
+    sample counts, chunk checksums). Exit code 0 only when all is well."""
+    result = verify_dataset(directory)
+    if as_json:
+        click.echo(json.dumps(result, indent=1))
+    else:
+        for w in result["warnings"]:
+            click.echo(f"warning: {w}", err=True)
+        for p in result["problems"]:
+            click.echo(f"problem: {p}")
+        if result["ok"]:
+            click.echo(f"OK: {result['shards']} shards match the manifest")
+        else:
+            click.echo(f"{len(result['problems'])} problem(s) in {directory}", err=True)
+    sys.exit(0 if result["ok"] else 1)

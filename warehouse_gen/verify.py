@@ -1,0 +1,190 @@
+"""``whgen verify``: every shard against the manifest, every problem named with its file.
+
+Checks per shard: existence, byte size, sha256, that it opens as HDF5, the schema (datasets,
+shapes, dtypes), sample counts, and every chunk of every dataset read back (HDF5 verifies the
+fletcher32 checksum of each chunk on read, so a flipped byte inside a chunk fails loudly).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ShardError
+from .labelconfig import LABEL_KINDS, LABEL_NAME
+from .manifest import JOURNAL, read_manifest
+from .storage import SAMPLE_FIELDS, TMP_NAME, sha256_file
+
+#: Attributes larger than this are refused (a hostile file could hold gigabytes of "config").
+MAX_ATTR_BYTES = 1 << 20
+
+
+def _read_all(ds) -> None:
+    """Read a dataset chunk by chunk (every fletcher32 checksum is verified on read)."""
+    if ds.chunks is None or ds.size == 0:
+        ds[...]
+        return
+    step = ds.chunks[0]
+    for start in range(0, ds.shape[0], step):
+        ds[start : start + step]
+
+
+def check_attrs(f, where: str) -> list[str]:
+    problems = []
+    for key in f.attrs:
+        try:
+            value = f.attrs[key]
+        except OSError as err:
+            problems.append(f"{where}: attribute {key!r} unreadable ({err})")
+            continue
+        size = len(value) if isinstance(value, (str, bytes)) else np.asarray(value).nbytes
+        if size > MAX_ATTR_BYTES:
+            problems.append(f"{where}: attribute {key!r} is {size} bytes (limit {MAX_ATTR_BYTES})")
+    return problems
+
+
+def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype) -> list[str]:
+    """Schema problems of an open scene shard."""
+    problems = check_attrs(f, where)
+    want = {"depth": ((n_expected,) + tuple(grid_shape), depth_dtype)}
+    want.update({k: ((n_expected,), np.dtype(v).name) for k, v in SAMPLE_FIELDS.items()})
+    for name, (shape, dtype) in want.items():
+        if name not in f:
+            problems.append(f"{where}: dataset {name!r} is missing")
+            continue
+        ds = f[name]
+        if tuple(ds.shape) != shape or ds.dtype.name != dtype:
+            problems.append(
+                f"{where}: {name} is {ds.dtype.name} {tuple(ds.shape)}, expected {dtype} {shape}"
+            )
+    g = f.get("geometry")
+    if g is None:
+        return problems + [f"{where}: group 'geometry' is missing"]
+    boxes, kind, material = g.get("boxes"), g.get("kind"), g.get("material")
+    if boxes is None or kind is None or material is None:
+        return problems + [f"{where}: geometry needs boxes, kind and material"]
+    m = boxes.shape[0]
+    if boxes.shape[1:] != (2, 3) or boxes.dtype != np.float32:
+        problems.append(
+            f"{where}: geometry/boxes is {boxes.dtype} {boxes.shape}, expected float32 (M, 2, 3)"
+        )
+    for ds, label in ((kind, "kind"), (material, "material")):
+        if ds.shape != (m,) or ds.dtype != np.uint8:
+            problems.append(
+                f"{where}: geometry/{label} is {ds.dtype} {ds.shape}, expected uint8 ({m},)"
+            )
+    if not problems and "box_offset" in f and "box_count" in f:
+        off, cnt = f["box_offset"][...], f["box_count"][...]
+        if (off < 0).any() or (cnt < 0).any() or (off + cnt > m).any():
+            problems.append(
+                f"{where}: box_offset/box_count address boxes outside geometry/boxes ({m})"
+            )
+    return problems
+
+
+def check_label_shard(
+    f, where: str, kind: str, n_expected: int, grid_shape, scene_index
+) -> list[str]:
+    problems = check_attrs(f, where)
+    cls = LABEL_KINDS.get(kind)
+    if cls is None:
+        return problems + [f"{where}: unknown label kind {kind!r}"]
+    for name, dtype in cls.FIELDS.items():
+        if name not in f:
+            problems.append(f"{where}: dataset {name!r} is missing")
+            continue
+        ds = f[name]
+        shape = (n_expected,) + tuple(grid_shape)
+        if tuple(ds.shape) != shape or ds.dtype.name != dtype:
+            problems.append(
+                f"{where}: {name} is {ds.dtype.name} {tuple(ds.shape)}, expected {dtype} {shape}"
+            )
+    if "sample_index" not in f:
+        problems.append(f"{where}: dataset 'sample_index' is missing")
+    elif scene_index is not None and not np.array_equal(f["sample_index"][...], scene_index):
+        problems.append(f"{where}: sample_index does not match its scene shard")
+    return problems
+
+
+def _check_file(directory: Path, rec: dict, problems: list, check) -> None:
+    import h5py
+
+    name = rec.get("file")
+    path = directory / name
+    if not path.is_file():
+        problems.append(f"{name}: missing")
+        return
+    if path.stat().st_size != rec.get("bytes"):
+        problems.append(
+            f"{name}: {path.stat().st_size} bytes, the manifest says {rec.get('bytes')} (truncated or replaced)"
+        )
+    if sha256_file(path) != rec.get("sha256"):
+        problems.append(f"{name}: sha256 differs from the manifest (corrupted)")
+    try:
+        with h5py.File(path, "r") as f:
+            problems.extend(check(f, name))
+
+            def visit(n, obj):
+                if isinstance(obj, h5py.Dataset):
+                    try:
+                        _read_all(obj)
+                    except OSError as err:
+                        problems.append(f"{name}: dataset {n} fails its chunk checksums ({err})")
+
+            f.visititems(visit)
+    except OSError as err:
+        problems.append(f"{name}: not a readable HDF5 file ({err})")
+
+
+def verify_dataset(directory) -> dict:
+    """Check a dataset; returns ``{"ok": bool, "problems": [...], "warnings": [...], "shards": n}``."""
+    import h5py
+
+    directory = Path(directory)
+    problems, warnings = [], []
+    try:
+        m = read_manifest(directory)
+    except ShardError as err:
+        return {"ok": False, "problems": [str(err)], "warnings": [], "shards": 0}
+    grid = m.get("grid", {})
+    shape = (int(grid.get("ny", 0)), int(grid.get("nx", 0)))
+    dtype = m.get("depth_dtype", "float16")
+    scene_index = {}
+    for rec in m.get("shards", []):
+        n = int(rec.get("samples", -1))
+        _check_file(directory, rec, problems,
+                    lambda f, where, n=n: check_scene_shard(f, where, n, shape, dtype))  # fmt: skip
+        try:
+            with h5py.File(directory / rec["file"], "r") as f:
+                scene_index[rec["file"]] = f["sample_index"][...]
+        except (OSError, KeyError):
+            scene_index[rec["file"]] = None
+    if sum(int(r.get("samples", 0)) for r in m.get("shards", [])) != m.get("n_samples"):
+        problems.append("manifest.json: shard sample counts do not add up to n_samples")
+    n_files = len(m.get("shards", []))
+    for set_name, entry in m.get("labels", {}).items():
+        if not LABEL_NAME.match(str(set_name)):
+            problems.append(f"manifest.json: label set name {set_name!r} is not allowed")
+            continue
+        for rec in entry.get("shards", []):
+            expected = f"labels/{set_name}/{rec.get('scene_file')}"
+            if rec.get("file") != expected or rec.get("scene_file") not in scene_index:
+                problems.append(
+                    f"manifest.json: label shard {rec.get('file')!r} is not {expected!r} of a known scene shard"
+                )
+                continue
+            n = int(rec.get("samples", -1))
+            idx = scene_index.get(rec["scene_file"])
+            kind = entry.get("kind")
+            _check_file(directory, rec, problems,
+                        lambda f, where, n=n, idx=idx, k=kind: check_label_shard(f, where, k, n, shape, idx))  # fmt: skip
+            n_files += 1
+    listed = {r["file"] for r in m.get("shards", [])}
+    for p in sorted(directory.rglob("*")):
+        rel = str(p.relative_to(directory))
+        if p.is_file() and (TMP_NAME.search(p.name) or p.name == JOURNAL):
+            problems.append(f"{rel}: left over by an unfinished run (run the same command again)")
+        elif p.is_file() and p.suffix == ".h5" and p.parent == directory and rel not in listed:
+            warnings.append(f"{rel}: not listed in the manifest")
+    return {"ok": not problems, "problems": problems, "warnings": warnings, "shards": n_files}
