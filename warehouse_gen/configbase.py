@@ -16,9 +16,15 @@ from collections.abc import Iterator, Mapping
 class ConfigError(ValueError):
     """One or more configuration problems, each ``(key_path, message)``."""
 
+    #: Problems shown in the message (all are kept in ``problems``).
+    SHOWN = 20
+
     def __init__(self, problems: list[tuple[str, str]]):
         self.problems = list(problems)
-        super().__init__("\n".join(f"{k}: {m}" if k else m for k, m in self.problems))
+        lines = [f"{k}: {m}" if k else m for k, m in self.problems[: self.SHOWN]]
+        if len(self.problems) > self.SHOWN:
+            lines.append(f"... and {len(self.problems) - self.SHOWN} more problems")
+        super().__init__("\n".join(lines))
 
     def prefixed(self, prefix: str) -> ConfigError:
         return ConfigError([(join_key(prefix, k), m) for k, m in self.problems])
@@ -68,6 +74,9 @@ def _convert(tp, value, key: str, problems: list, base=None):
 
     ``base`` is the field's default; a nested config given partially keeps the rest of it.
     """
+    _budget["left"] -= 1
+    if _budget["left"] < 0:
+        raise _TooBig
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if isinstance(tp, type) and issubclass(tp, Config):
@@ -171,10 +180,25 @@ def from_dict(cls, data, key: str = ""):
     Raises :class:`ConfigError` listing every problem, each with its key path under ``key``.
     """
     problems: list = []
-    result = _from_dict(cls, data, key, problems)
+    _budget["left"] = MAX_NODES
+    try:
+        result = _from_dict(cls, data, key, problems)
+    except (RecursionError, _TooBig):
+        raise ConfigError(
+            [(key, f"is nested too deeply or too large (more than {MAX_NODES} values)")]
+        ) from None
     if problems:
         raise ConfigError(problems)
     return result
+
+
+#: Most values one config document may hold (YAML aliases can make small files enormous).
+MAX_NODES = 100_000
+_budget = {"left": MAX_NODES}
+
+
+class _TooBig(Exception):
+    pass
 
 
 def _fields(cls) -> dict:

@@ -33,7 +33,7 @@ from .manifest import (
 from .pipeline import verify_written
 from .presets import apply_overrides
 from .seeding import label_rng
-from .storage import SCHEMA_VERSION, remove_temp_files, sha256_file, temp_path
+from .storage import SCHEMA_VERSION, read_attr, remove_temp_files, sha256_file, temp_path
 
 LABELS_DIR = "labels"
 JOURNAL = ".whgen-progress.jsonl"
@@ -157,9 +157,9 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
         raise ShardError(f"{src}: scene shard does not match its manifest checksum (corrupted?)")
     try:
         with h5py.File(src, "r") as f:
-            grid = GridSpec.from_attrs(json.loads(f.attrs["grid_json"]))
+            grid = GridSpec.from_attrs(json.loads(read_attr(f, "grid_json", src)))
             index = f["sample_index"][...]
-    except (OSError, KeyError, ValueError) as err:
+    except (OSError, KeyError, ValueError, RuntimeError) as err:
         raise ShardError(f"{src}: not a readable whgen scene shard ({err})") from err
     scenes = read_scenes(src)
     n = len(scenes)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 from pathlib import Path
 
 from .errors import ShardError
+from .labelconfig import LABEL_NAME
 from .storage import SCHEMA_VERSION
 
 MANIFEST = "manifest.json"
@@ -50,13 +52,40 @@ def read_manifest(directory) -> dict:
     if not isinstance(data, dict) or data.get("schema_version") != SCHEMA_VERSION:
         found = data.get("schema_version") if isinstance(data, dict) else None
         raise ShardError(f"{path}: schema_version {found!r}, this whgen reads {SCHEMA_VERSION}")
-    for rec in data.get("shards", []):
+    shards = data.get("shards", [])
+    if not isinstance(shards, list):
+        raise ShardError(f"{path}: 'shards' must be a list")
+    for rec in shards:
         name = rec.get("file", "") if isinstance(rec, dict) else ""
-        if not isinstance(name, str) or not name or Path(name).name != name or name.startswith("."):
+        if not _plain_name(name):
             raise ShardError(
                 f"{path}: shard entry {name!r} is not a plain file name in the dataset"
             )
+        for key, kind in (("samples", int), ("bytes", int), ("sha256", str)):
+            if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
+                raise ShardError(f"{path}: shard entry {name!r} has no valid {key!r}")
+    labels = data.get("labels", {})
+    if not isinstance(labels, dict):
+        raise ShardError(f"{path}: 'labels' must be a mapping")
+    for set_name, entry in labels.items():
+        if not LABEL_NAME.match(str(set_name)) or not isinstance(entry, dict):
+            raise ShardError(f"{path}: label set {set_name!r} has a name or entry whgen refuses")
+        for rec in entry.get("shards", []):
+            scene = rec.get("scene_file", "") if isinstance(rec, dict) else ""
+            file = rec.get("file") if isinstance(rec, dict) else rec
+            if not _plain_name(scene) or file != f"labels/{set_name}/{scene}":
+                raise ShardError(
+                    f"{path}: label shard {file!r} is not labels/{set_name}/<scene shard>"
+                )
     return data
+
+
+#: Shard file names a manifest may list: no directories, no hidden files, .h5 only.
+SHARD_FILE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,200}\.h5$")
+
+
+def _plain_name(name) -> bool:
+    return isinstance(name, str) and bool(SHARD_FILE.match(name)) and ".." not in name
 
 
 def read_journal(directory, digest: str) -> dict[str, dict]:

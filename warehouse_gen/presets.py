@@ -38,6 +38,8 @@ def load_presets(path=None) -> dict[str, dict]:
         raise ConfigError([(label, f"cannot read {path}: {err.strerror}")]) from None
     try:
         data = yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError([(label, "invalid YAML: nested too deeply")]) from None
     except yaml.YAMLError as err:
         where = getattr(err, "problem_mark", None)
         at = f" (line {where.line + 1}, column {where.column + 1})" if where else ""
@@ -73,7 +75,7 @@ def parse_override(text: str) -> tuple[list[str], object]:
         raise ConfigError([(key, "empty component in override key")])
     try:
         value = yaml.safe_load(raw) if raw.strip() else ""
-    except yaml.YAMLError:
+    except (yaml.YAMLError, RecursionError):
         value = raw  # not YAML: keep as a plain string; type checks decide
     return parts, value
 

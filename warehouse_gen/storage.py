@@ -153,23 +153,65 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
         raise
 
 
+#: Attributes read from shards larger than this are refused.
+MAX_ATTR_BYTES = 1 << 20
+
+
+def read_attr(f, key: str, where) -> str:
+    """A string attribute, refusing missing or oversized ones with a clear message."""
+    if key not in f.attrs:
+        raise ShardError(f"{where}: attribute {key!r} is missing")
+    value = f.attrs[key]
+    if isinstance(value, bytes):
+        value = value.decode("utf-8", errors="replace")
+    if not isinstance(value, str) or len(value) > MAX_ATTR_BYTES:
+        raise ShardError(
+            f"{where}: attribute {key!r} is not a string of at most {MAX_ATTR_BYTES} bytes"
+        )
+    return value
+
+
 def read_scenes(path, samples=None) -> list[Scene]:
-    """Rebuild the stored scenes of a shard (all, or the listed local sample positions)."""
+    """Rebuild the stored scenes of a shard (all, or the listed local sample positions).
+
+    Raises :class:`ShardError` naming the file for anything that is not a valid scene shard
+    (missing geometry, wrong shapes or dtypes, box addresses out of range).
+    """
     import h5py
 
     try:
         with h5py.File(path, "r") as f:
-            room = tuple(json.loads(f.attrs["room_size_m"]))
+            room = json.loads(read_attr(f, "room_size_m", path))
             off = f["box_offset"][...]
             cnt = f["box_count"][...]
             boxes = f["geometry/boxes"][...]
             kind = f["geometry/kind"][...]
             material = f["geometry/material"][...]
-    except (OSError, KeyError) as err:
+    except (OSError, KeyError, ValueError, RuntimeError) as err:
         raise ShardError(f"{path}: cannot read scene geometry ({err})") from err
+    m = len(boxes)
+    if (
+        not (isinstance(room, list) and len(room) == 3)
+        or boxes.ndim != 3
+        or boxes.shape[1:] != (2, 3)
+        or boxes.dtype != np.float32
+        or kind.shape != (m,)
+        or material.shape != (m,)
+        or kind.dtype != np.uint8
+        or material.dtype != np.uint8
+        or off.shape != cnt.shape
+        or off.ndim != 1
+        or (off < 0).any()
+        or (cnt < 0).any()
+        or (off + cnt > m).any()
+    ):
+        raise ShardError(f"{path}: scene geometry has the wrong shape, dtype or box addresses")
     idx = range(len(off)) if samples is None else samples
-    return [
-        Scene(boxes[off[i] : off[i] + cnt[i]], kind[off[i] : off[i] + cnt[i]],
-              material[off[i] : off[i] + cnt[i]], room)
-        for i in idx
-    ]  # fmt: skip
+    try:
+        return [
+            Scene(boxes[off[i] : off[i] + cnt[i]], kind[off[i] : off[i] + cnt[i]],
+                  material[off[i] : off[i] + cnt[i]], tuple(float(v) for v in room))
+            for i in idx
+        ]  # fmt: skip
+    except (ValueError, TypeError, IndexError) as err:
+        raise ShardError(f"{path}: invalid scene geometry ({err})") from err

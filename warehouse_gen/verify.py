@@ -14,10 +14,7 @@ import numpy as np
 from .errors import ShardError
 from .labelconfig import LABEL_KINDS, LABEL_NAME
 from .manifest import JOURNAL, read_manifest
-from .storage import SAMPLE_FIELDS, TMP_NAME, sha256_file
-
-#: Attributes larger than this are refused (a hostile file could hold gigabytes of "config").
-MAX_ATTR_BYTES = 1 << 20
+from .storage import MAX_ATTR_BYTES, SAMPLE_FIELDS, TMP_NAME, sha256_file
 
 
 def _read_all(ds) -> None:
@@ -129,12 +126,12 @@ def _check_file(directory: Path, rec: dict, problems: list, check) -> None:
                 if isinstance(obj, h5py.Dataset):
                     try:
                         _read_all(obj)
-                    except OSError as err:
+                    except (OSError, RuntimeError, ValueError) as err:
                         problems.append(f"{name}: dataset {n} fails its chunk checksums ({err})")
 
             f.visititems(visit)
-    except OSError as err:
-        problems.append(f"{name}: not a readable HDF5 file ({err})")
+    except Exception as err:  # h5py raises OSError, RuntimeError, KeyError... on damaged files
+        problems.append(f"{name}: not a readable HDF5 file ({type(err).__name__}: {err})")
 
 
 def verify_dataset(directory) -> dict:
@@ -158,7 +155,7 @@ def verify_dataset(directory) -> dict:
         try:
             with h5py.File(directory / rec["file"], "r") as f:
                 scene_index[rec["file"]] = f["sample_index"][...]
-        except (OSError, KeyError):
+        except Exception:  # reported by _check_file above
             scene_index[rec["file"]] = None
     if sum(int(r.get("samples", 0)) for r in m.get("shards", [])) != m.get("n_samples"):
         problems.append("manifest.json: shard sample counts do not add up to n_samples")

@@ -1,0 +1,240 @@
+"""Hostile input: fuzzed configs and overrides, files from strangers, corrupted shards.
+
+Every malformed config must give exit code 2, an ``Error:`` message naming what is wrong, no
+traceback, and write nothing. Every corrupted or truncated shard must be reported by
+``whgen verify`` with its file name.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from warehouse_gen.cli import main
+from warehouse_gen.configbase import ConfigError
+from warehouse_gen.pipeline import generate_dataset
+from warehouse_gen.presets import resolve_preset
+
+from .conftest import TINY, tiny_config
+
+#: Examples per fuzz test (derandomised: the same cases every run).
+FUZZ_EXAMPLES = 150
+#: Corruption cases per shard kind in the verify test.
+FLIPS, TRUNCATIONS = 12, 4
+
+KEYS = ["seed", "room", "racks", "goods", "obstacles", "areas", "augment", "ood", "sequences",
+        "render", "storage", "labels", "size_x_m", "rows", "bays", "resolution", "dtype", "kind",
+        "people", "count", "materials", "variants", "frames", "junk", "../x", ""]  # fmt: skip
+scalars = st.one_of(
+    st.none(), st.booleans(), st.integers(min_value=-(2**70), max_value=2**70),
+    st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12),
+    st.sampled_from(["float16", "gzip", "area1", "corner", "metal", "nan", "1e400"]),
+)  # fmt: skip
+junk = st.recursive(
+    scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=4), st.dictionaries(st.sampled_from(KEYS), inner, max_size=4)
+    ),
+    max_leaves=25,
+)
+
+
+def run(*args, stdin=None):
+    return CliRunner().invoke(main, [str(a) for a in args], input=stdin, catch_exceptions=True)
+
+
+def assert_refused(result, out):
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    assert "Error:" in result.output and "Traceback" not in result.output
+    assert not out.exists()
+    assert not isinstance(result.exception, Exception) or isinstance(result.exception, SystemExit)
+
+
+def valid(body) -> bool:
+    try:
+        from warehouse_gen.config import DatasetConfig
+        from warehouse_gen.configbase import from_dict
+
+        from_dict(DatasetConfig, body, "p")
+        return True
+    except ConfigError:
+        return False
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
+@given(body=st.dictionaries(st.sampled_from(KEYS), junk, max_size=5))
+def test_fuzzed_presets_are_refused_cleanly(tmp_path_factory, body):
+    d = tmp_path_factory.mktemp("fuzz")
+    path = d / "p.yaml"
+    try:
+        text = yaml.safe_dump({"presets": {"p": {**TINY, **body}}})
+    except (ValueError, yaml.YAMLError):
+        return
+    path.write_text(text)
+    out = d / "out"
+    if valid(yaml.safe_load(text)["presets"]["p"]):
+        return  # an accidentally valid config is not the subject here
+    assert_refused(run("scenes", "--preset", "p", "--presets", path, "--out", out), out)
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
+@given(key=st.one_of(st.sampled_from(["racks.rows", "render.resolution", "room.size_x_m", "seed",
+                                      "goods.materials.wood", "labels.x.kind", "a..b", "", "racks"]),
+                     st.text(max_size=10)),
+       value=st.one_of(st.sampled_from(["-1", "0", "nan", "1e999", "[1, [2, [3]]]", "{a: {b: c}}",
+                                        "!!python/object/apply:os.system [echo]", "lots", "~", "1e400",
+                                        "9" * 40, "\x00\x01"]), st.text(max_size=10)))  # fmt: skip
+def test_fuzzed_overrides_are_refused_cleanly(tmp_path_factory, key, value):
+    d = tmp_path_factory.mktemp("fuzz")
+    out = d / "out"
+    override = f"{key}={value}"
+    try:
+        resolve_preset("quickstart", [override])
+        return  # valid
+    except ConfigError:
+        pass
+    assert_refused(run("scenes", "--preset", "quickstart", "--out", out, override), out)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        (b"presets:\n  p: !!python/object/apply:os.system ['echo pwned']\n", "invalid YAML"),
+        (b"presets:\n  p: !!binary aGVsbG8=\n", "must be a mapping"),
+        (b"\xff\xfe\x00presets", "not UTF-8"),
+        (b"presets: {p: " + b"[" * 5000 + b"]" * 5000 + b"}\n", "nested too deeply"),
+        (
+            b"presets:\n  p:\n    description: &a [x, x, x, x, x, x, x, x, x]\n"
+            b"    areas: {b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]}\n"
+            b"    ood: {remove_racks_in: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b, *b, *b, *b]}\n"
+            b"    labels: {x: {tx: [*c, *c, *c, *c, *c, *c, *c, *c, *c, *c, *c, *c, *c, *c]}}\n",
+            "more problems",
+        ),  # an alias bomb: small file, huge document
+    ],
+)
+def test_hostile_yaml_documents(tmp_path, text, fragment):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(text)
+    out = tmp_path / "out"
+    result = run("scenes", "--preset", "p", "--presets", path, "--out", out)
+    assert_refused(result, out)
+    assert fragment in result.output
+
+
+@pytest.fixture
+def dataset(tmp_path):
+    out = tmp_path / "ds"
+    generate_dataset(tiny_config(sequences={"scenes": 2, "frames": 2, "test_fraction": 0.5}), out)
+    return out
+
+
+@pytest.mark.parametrize(
+    "name", ["../evil.h5", "/etc/passwd", "sub/x.h5", ".hidden.h5", "x.txt", 7]
+)
+def test_manifests_pointing_outside_the_dataset_are_refused(dataset, name):
+    m = json.loads((dataset / "manifest.json").read_text())
+    m["shards"][0]["file"] = name
+    (dataset / "manifest.json").write_text(json.dumps(m))
+    for cmd in (["info", dataset], ["verify", dataset], ["label", dataset]):
+        result = run(*cmd)
+        assert result.exit_code == 1 and "not a plain file name" in result.output, result.output
+
+
+def test_label_entries_pointing_outside_are_refused(dataset):
+    m = json.loads((dataset / "manifest.json").read_text())
+    m["labels"] = {
+        "x": {
+            "kind": "radio",
+            "shards": [{"file": "../../etc/passwd", "scene_file": m["shards"][0]["file"]}],
+        }
+    }
+    (dataset / "manifest.json").write_text(json.dumps(m))
+    result = run("verify", dataset)
+    assert result.exit_code == 1 and "is not labels/x/" in result.output
+
+
+def rewrite_shard(dataset, edit):
+    """Apply ``edit(h5 file)`` to the first scene shard and make the manifest agree again, so
+    that only the content checks can catch it (a stranger's self-consistent file)."""
+    from warehouse_gen.storage import sha256_file
+
+    m = json.loads((dataset / "manifest.json").read_text())
+    rec = m["shards"][0]
+    path = dataset / rec["file"]
+    with h5py.File(path, "a") as f:
+        edit(f)
+    rec["bytes"], rec["sha256"] = path.stat().st_size, sha256_file(path)
+    (dataset / "manifest.json").write_text(json.dumps(m))
+    return path
+
+
+def _set_attr(f):
+    f.attrs["room_size_m"] = "x" * (2 << 20)
+
+
+def _replace(name, data):
+    def edit(f):
+        del f[name]
+        f.create_dataset(name, data=data)
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment", "labelling_needs_it"),
+    [
+        (_set_attr, "attribute", True),
+        (_replace("geometry/boxes", np.zeros((5, 3), np.float32)), "geometry", True),
+        (_replace("depth", np.zeros((2, 8, 8), np.float64)), "depth is float64", False),
+        (_replace("box_count", np.full(2, 10**9)), "box", True),
+    ],
+)
+def test_self_consistent_stranger_shards_are_refused(dataset, edit, fragment, labelling_needs_it):
+    path = rewrite_shard(dataset, edit)
+    result = run("verify", dataset)
+    assert result.exit_code == 1 and path.name in result.output, result.output
+    assert fragment in result.output, result.output
+    if labelling_needs_it:  # the labeller reads only the geometry; verify checks the rest
+        result = run("label", dataset, "sbr_rays=1000")
+        assert result.exit_code == 1 and "Traceback" not in result.output, result.output
+        assert path.name in result.output
+
+
+def test_verify_detects_every_flipped_byte_and_truncation(dataset, tmp_path):
+    assert run("label", dataset, "sbr_rays=1000").exit_code == 0
+    assert run("verify", dataset).exit_code == 0
+    targets = [
+        dataset / "train-00000-of-00001.h5",
+        dataset / "labels/radio/train-00000-of-00001.h5",
+    ]
+    rng = np.random.default_rng(0)
+    tried = detected = 0
+    for target in targets:
+        size = target.stat().st_size
+        cases = [("flip", int(p)) for p in rng.integers(0, size, FLIPS)]
+        cases += [("cut", int(p)) for p in rng.integers(1, size, TRUNCATIONS)]
+        for kind, pos in cases:
+            copy = tmp_path / f"c{tried}"
+            shutil.copytree(dataset, copy)
+            victim = copy / target.relative_to(dataset)
+            data = bytearray(victim.read_bytes())
+            if kind == "flip":
+                data[pos] ^= 0x5A
+            else:
+                data = data[:pos]
+            victim.write_bytes(bytes(data))
+            result = run("verify", copy)
+            tried += 1
+            detected += result.exit_code == 1 and str(victim.relative_to(copy)) in result.output
+            shutil.rmtree(copy)
+    assert detected == tried == 2 * (FLIPS + TRUNCATIONS)
