@@ -8,6 +8,7 @@ traceback, and write nothing. Every corrupted or truncated shard must be reporte
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import h5py
@@ -26,7 +27,7 @@ from warehouse_gen.presets import resolve_preset
 from .conftest import TINY, tiny_config
 
 #: Examples per fuzz test (derandomised: the same cases every run).
-FUZZ_EXAMPLES = 150
+FUZZ_EXAMPLES = int(os.environ.get("WHGEN_FUZZ_EXAMPLES", "150"))
 #: Corruption cases per shard kind in the verify test.
 FLIPS, TRUNCATIONS = 12, 4
 
@@ -69,7 +70,7 @@ def valid(body) -> bool:
         return False
 
 
-@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=os.environ.get("WHGEN_FUZZ_RANDOM") is None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
 @given(body=st.dictionaries(st.sampled_from(KEYS), junk, max_size=5))
 def test_fuzzed_presets_are_refused_cleanly(tmp_path_factory, body):
@@ -86,7 +87,7 @@ def test_fuzzed_presets_are_refused_cleanly(tmp_path_factory, body):
     assert_refused(run("scenes", "--preset", "p", "--presets", path, "--out", out), out)
 
 
-@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=os.environ.get("WHGEN_FUZZ_RANDOM") is None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
 @given(key=st.one_of(st.sampled_from(["racks.rows", "render.resolution", "room.size_x_m", "seed",
                                       "goods.materials.wood", "labels.x.kind", "a..b", "", "racks"]),

@@ -147,12 +147,10 @@ def _convert(tp, value, key: str, problems: list, base=None):
             if isinstance(value, Mapping)
             else next(iter(kinds))
         )
-        if kind not in kinds:
+        if not isinstance(kind, str) or kind not in kinds:
+            choices = ", ".join(map(repr, kinds))
             problems.append(
-                (
-                    join_key(key, "kind"),
-                    f"expected one of {', '.join(map(repr, kinds))}, got {_describe(kind)}",
-                )
+                (join_key(key, "kind"), f"expected one of {choices}, got {_describe(kind)}")
             )
             return _BAD
         member = kinds[kind]

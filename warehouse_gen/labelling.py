@@ -110,7 +110,8 @@ def resolve_label_sets(
                 (f"labels.{key}", "label-set names may hold letters, digits, '-' and '_' only")
             )
             continue
-        cls = LABEL_KINDS.get(body.get("kind", "radio")) if isinstance(body, dict) else None
+        kind = body.get("kind", "radio") if isinstance(body, dict) else None
+        cls = LABEL_KINDS.get(kind) if isinstance(kind, str) else None
         if cls is None:
             problems.append(
                 (f"labels.{key}.kind", f"unknown label kind (known: {', '.join(LABEL_KINDS)})")
