@@ -1,0 +1,141 @@
+"""The loader: windows, label views, subsets, shuffling, pickling, workers, integrity."""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from warehouse_gen.labelling import label_dataset, resolve_label_sets
+from warehouse_gen.loader import DatasetError, WhgenDataset
+from warehouse_gen.manifest import read_manifest
+from warehouse_gen.pipeline import generate_dataset
+
+from .conftest import tiny_config
+
+FRAMES = 6
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("loader") / "ds"
+    config = tiny_config(sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
+                         render={"resolution": 32, "dtype": "float16"},
+                         storage={"samples_per_shard": 4})  # fmt: skip
+    generate_dataset(config, out)
+    sets = resolve_label_sets(read_manifest(out), name="radio", overrides=["sbr_rays=2000"])
+    label_dataset(out, sets)
+    return out
+
+
+def depth_of(root, sample):
+    m = read_manifest(root)
+    for rec in m["shards"]:
+        if rec["first_sample"] <= sample < rec["first_sample"] + rec["samples"]:
+            with h5py.File(root / rec["file"], "r") as f:
+                return f["depth"][sample - rec["first_sample"]]
+    raise KeyError(sample)
+
+
+def test_stage1_windows_never_cross_sequences(dataset):
+    ds = WhgenDataset(dataset, "train", "stage1", window=3)
+    # 2 train scenes x 2 variants = 4 sequences of 6 frames; targets are frames 3, 4, 5
+    assert len(ds) == 4 * (FRAMES - 3)
+    for i in range(len(ds)):
+        item = ds[i]
+        s = int(item["sample_index"])
+        assert item["frame_index"] >= 3 and item["depth"].shape == (3, 32, 32)
+        assert item["depth"].dtype == np.float32
+        for j in range(3):  # the inputs are the 3 frames before the target, same sequence
+            np.testing.assert_array_equal(item["depth"][j], depth_of(dataset, s - 3 + j))
+            assert (s - 3 + j) // FRAMES == s // FRAMES
+        np.testing.assert_array_equal(item["target"], depth_of(dataset, s))
+
+
+def test_stage2_view_gives_label_targets_and_masks(dataset):
+    ds = WhgenDataset(dataset, "test", "stage2", window=0)
+    assert len(ds) == 2 * FRAMES and ds.label == "radio" and ds.target_field == "rqmap"
+    item = ds[0]
+    assert item["depth"].shape == (32, 32) and item["target"].shape == (32, 32)
+    assert item["valid"].dtype == bool and 0 <= item["target"].min() <= item["target"].max() <= 1
+    windowed = WhgenDataset(dataset, "test", "stage2", window=2)
+    assert windowed[0]["depth"].shape == (2, 32, 32) and len(windowed) == 2 * (FRAMES - 2)
+    with pytest.raises(DatasetError, match="no label set 'nope'"):
+        WhgenDataset(dataset, "test", "stage2", label="nope")
+    with pytest.raises(DatasetError, match="no split 'val'"):
+        WhgenDataset(dataset, "val")
+    masks = ds.area_masks()
+    assert set(masks) == {f"area{i}" for i in range(1, 6)} and masks["area1"].shape == (32, 32)
+
+
+def test_subsets_and_deterministic_shuffle(dataset):
+    ds = WhgenDataset(dataset, "train", "depth")
+    few = WhgenDataset(dataset, "train", "depth", indices=range(5))
+    assert len(few) == 5 and int(few[4]["sample_index"]) == int(ds[4]["sample_index"])
+    sub = ds.subset([3, 1])
+    assert [int(sub[i]["sample_index"]) for i in range(2)] == [int(ds[3]["sample_index"]), int(ds[1]["sample_index"])]
+    a, b = ds.epoch_order(7, 0), ds.epoch_order(7, 0)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, ds.epoch_order(7, 1)) and sorted(a) == list(range(len(ds)))
+
+
+def test_no_handle_in_init_and_pickling_drops_handles(dataset):
+    ds = WhgenDataset(dataset, "train", "stage1", window=2)
+    assert ds._handles == {}
+    first = ds[0]
+    assert ds._handles  # opened lazily
+    again = pickle.loads(pickle.dumps(ds))
+    assert again._handles == {}
+    np.testing.assert_array_equal(again[0]["target"], first["target"])
+
+
+def test_two_worker_dataloader_reads_real_shards(dataset):
+    torch = pytest.importorskip("torch")
+    from warehouse_gen.torchdata import TorchDataset, epoch_sampler
+
+    ds = WhgenDataset(dataset, "train", "stage1", window=2)
+    loader = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=4, num_workers=2,
+                                         sampler=epoch_sampler(ds, 0, 0))  # fmt: skip
+    seen = []
+    for batch in loader:
+        assert batch["depth"].shape[1:] == (2, 32, 32)
+        seen += batch["sample_index"].tolist()
+    assert sorted(seen) == sorted(int(ds[i]["sample_index"]) for i in range(len(ds)))
+    ctx = torch.multiprocessing.get_context("spawn")
+    spawn = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=8, num_workers=2, multiprocessing_context=ctx)
+    assert sum(len(b["target"]) for b in spawn) == len(ds)
+
+
+def test_corrupted_or_truncated_shard_raises_naming_the_file(dataset, tmp_path):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(dataset, copy)
+    rec = read_manifest(copy)["shards"][0]
+    path = copy / rec["file"]
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    ds = WhgenDataset(copy, "train", "depth")
+    with pytest.raises(DatasetError, match=rec["file"]):
+        ds[0]
+    path.write_bytes(bytes(data[: len(data) // 3]))
+    with pytest.raises(DatasetError, match="corrupted or truncated"):
+        WhgenDataset(copy, "train", "depth")[0]
+    unchecked = WhgenDataset(copy, "train", "depth", verify="none")
+    with pytest.raises(DatasetError, match="not a readable HDF5 file"):
+        unchecked[0]
+
+
+def test_loader_imports_only_numpy_and_h5py():
+    code = (
+        "import sys; import warehouse_gen.loader as L; "
+        "heavy = {'trimesh', 'embreex', 'click', 'yaml', 'scipy', 'joblib', 'torch', 'labels', 'raytrace'}; "
+        "print(sorted(m for m in heavy if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

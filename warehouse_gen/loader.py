@@ -1,0 +1,236 @@
+"""Read a whgen dataset into any framework: a map-style dataset of NumPy arrays.
+
+Needs only numpy and h5py. Built from ``manifest.json`` alone (no HDF5 file is opened in
+``__init__``); shard files are opened lazily, once per process, and dropped when the dataset is
+pickled, so PyTorch ``DataLoader`` workers (fork or spawn), Dask and Ray workers just work.
+
+Views (``task``):
+
+- ``"stage1"``: ``depth`` = the ``window`` past frames ``(k, ny, nx)`` of one sequence and
+  ``target`` = the next frame ``(ny, nx)``; windows never cross a sequence boundary.
+- ``"stage2"``: ``depth`` = the frame ``(ny, nx)`` (or, with ``window`` = k, the k frames
+  ending at it), ``target`` = a label map of label set ``label`` (its default map: ``rqmap``,
+  ``illuminance_norm`` or ``temperature_norm``, or ``target_field``) and ``valid`` its mask.
+- ``"depth"``: single frames.
+
+Every item also holds ``sample_index``, ``sequence_id`` and ``frame_index`` (of the target).
+"""
+
+from __future__ import annotations
+
+import bisect
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+#: Default target map of each label kind.
+DEFAULT_TARGET = {"radio": "rqmap", "light": "illuminance_norm", "heat": "temperature_norm"}
+TASKS = ("stage1", "stage2", "depth")
+
+
+class DatasetError(ValueError):
+    """A dataset cannot be read as asked (bad split, label set, or a damaged shard)."""
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+class WhgenDataset:
+    """Map-style dataset over a whgen directory.
+
+    Parameters
+    ----------
+    root : path of the dataset directory
+    split : "train" or "test"
+    task : "stage1", "stage2" or "depth" (see the module docstring)
+    window : int
+        Past frames per stage-1 input (default 4); for stage 2, frames ending at the target
+        (0 = the single frame).
+    label : str
+        Label-set name for stage 2 (default: the only set, or the first radio set).
+    target_field : str, optional
+        Map of the label set to use as target (default by kind).
+    indices : sequence of int, optional
+        Restrict to these items of the view (few-shot subsets: ``indices=range(50)``).
+    verify : {"open", "none"}
+        ``open`` (default): the first time a process opens a shard, its size and sha256 are
+        checked against the manifest; a mismatch raises :class:`DatasetError` naming the file.
+        Chunk checksums (fletcher32) are checked by HDF5 on every read in any case.
+    dtype : numpy dtype of the returned maps (default float32)
+    """
+
+    def __init__(self, root, split="train", task="stage1", window=4, label=None, target_field=None,
+                 indices=None, verify="open", dtype=np.float32):  # fmt: skip
+        self.root = Path(root)
+        if task not in TASKS:
+            raise DatasetError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
+        if verify not in ("open", "none"):
+            raise DatasetError(f"verify must be 'open' or 'none', got {verify!r}")
+        try:
+            self.manifest = json.loads((self.root / "manifest.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError) as err:
+            raise DatasetError(f"{self.root / 'manifest.json'}: cannot read the manifest ({err})") from None
+        m = self.manifest
+        self.split, self.task, self.verify, self.dtype = split, task, verify, np.dtype(dtype)
+        self.window = int(window if task == "stage1" else (window or 0))
+        if task == "stage1" and self.window < 1:
+            raise DatasetError("stage1 needs window >= 1")
+        shards = [s for s in m.get("shards", []) if s.get("split") == split]
+        if not shards:
+            splits = sorted({s.get("split") for s in m.get("shards", [])})
+            raise DatasetError(f"{self.root}: no split {split!r} (has: {', '.join(map(str, splits))})")
+        for s in shards:
+            name = s["file"]
+            if Path(name).name != name or name.startswith("."):
+                raise DatasetError(f"{self.root}: manifest names {name!r}, not a file of the dataset")
+        self._shards = sorted(shards, key=lambda s: s["first_sample"])
+        self._first = [int(s["first_sample"]) for s in self._shards]
+        self._frames = int(m["frames_per_sequence"])
+        self.grid = m["grid"]
+        self.label, self.target_field, self._label_files = None, None, {}
+        if task == "stage2":
+            self._setup_label(label, target_field)
+        self._items = self._build_items()
+        if indices is not None:
+            idx = np.asarray(list(indices), dtype=np.int64)
+            if len(idx) and (idx.min() < 0 or idx.max() >= len(self._items)):
+                raise DatasetError(f"indices must lie in [0, {len(self._items)})")
+            self._items = self._items[idx]
+        self._handles: dict = {}
+        self._pid = None
+
+    def _setup_label(self, label, target_field):
+        sets = self.manifest.get("labels", {})
+        if not sets:
+            raise DatasetError(f"{self.root}: has no label sets (run `whgen label {self.root}`)")
+        if label is None:
+            radio = [n for n, e in sets.items() if e.get("kind") == "radio"]
+            label = next(iter(sets)) if len(sets) == 1 else (radio[0] if radio else next(iter(sets)))
+        if label not in sets:
+            raise DatasetError(f"{self.root}: no label set {label!r} (has: {', '.join(sets)})")
+        entry = sets[label]
+        field = target_field or DEFAULT_TARGET.get(entry.get("kind"))
+        self.label, self.target_field = label, field
+        self._label_files = {r["scene_file"]: r for r in entry.get("shards", [])}
+
+    def _build_items(self) -> np.ndarray:
+        """Global sample index of every item's target, in dataset order."""
+        ranges = [np.arange(s["first_sample"], s["first_sample"] + s["samples"]) for s in self._shards]
+        samples = np.concatenate(ranges) if ranges else np.zeros(0, np.int64)
+        if self.task == "stage1" or self.window:
+            k = self.window
+            samples = samples[(samples % self._frames) >= k]  # k past frames in the same sequence
+        return samples.astype(np.int64)
+
+    # --- sizes and orders -------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def epoch_order(self, seed: int, epoch: int) -> np.ndarray:
+        """A permutation of ``range(len(self))`` that depends only on ``(seed, epoch)``."""
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(epoch),)))
+        return rng.permutation(len(self))
+
+    def subset(self, indices) -> WhgenDataset:
+        """A dataset over the given items of this one (e.g. ``ds.subset(range(50))``)."""
+        new = object.__new__(WhgenDataset)
+        new.__dict__.update(self.__getstate__())
+        new._items = self._items[np.asarray(list(indices), dtype=np.int64)]
+        return new
+
+    # --- file handles -----------------------------------------------------------------------
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_handles"], state["_pid"] = {}, None  # h5py handles never cross processes
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    def _open(self, rel: str, rec: dict):
+        import h5py
+
+        if self._pid != os.getpid():  # forked: the parent's handles are not ours
+            self._handles, self._pid = {}, os.getpid()
+        f = self._handles.get(rel)
+        if f is None:
+            path = self.root / rel
+            if not path.is_file():
+                raise DatasetError(f"{path}: missing shard")
+            if self.verify == "open":
+                if path.stat().st_size != rec["bytes"] or _sha256(path) != rec["sha256"]:
+                    raise DatasetError(f"{path}: does not match the manifest checksum (corrupted or truncated)")
+            try:
+                f = h5py.File(path, "r")  # set HDF5_USE_FILE_LOCKING=FALSE on NFS
+            except OSError as err:
+                raise DatasetError(f"{path}: not a readable HDF5 file ({err})") from None
+            self._handles[rel] = f
+        return f
+
+    def _locate(self, sample: int):
+        s = bisect.bisect_right(self._first, sample) - 1
+        if s < 0 or sample >= self._first[s] + self._shards[s]["samples"]:
+            raise DatasetError(f"sample {sample} is not in split {self.split!r}")
+        return self._shards[s], sample - self._first[s]
+
+    def _read(self, rec, name, local):
+        try:
+            return self._open(rec["file"], rec)[name][local]
+        except (OSError, RuntimeError) as err:
+            raise DatasetError(f"{self.root / rec['file']}: cannot read {name}[{local}] ({err})") from None
+
+    def _depth(self, sample: int) -> np.ndarray:
+        rec, local = self._locate(sample)
+        return self._read(rec, "depth", local)
+
+    # --- items ------------------------------------------------------------------------------
+    def __getitem__(self, i) -> dict:
+        if not -len(self) <= i < len(self):
+            raise IndexError(i)
+        sample = int(self._items[i])
+        out = {
+            "sample_index": np.int64(sample),
+            "sequence_id": np.int64(sample // self._frames),
+            "frame_index": np.int64(sample % self._frames),
+        }
+        k = self.window
+        if self.task == "stage1":
+            out["depth"] = np.stack([self._depth(s) for s in range(sample - k, sample)]).astype(self.dtype)
+            out["target"] = self._depth(sample).astype(self.dtype)
+            return out
+        if k:
+            out["depth"] = np.stack([self._depth(s) for s in range(sample - k + 1, sample + 1)]).astype(self.dtype)
+        else:
+            out["depth"] = self._depth(sample).astype(self.dtype)
+        if self.task == "stage2":
+            rec, local = self._locate(sample)
+            lrec = self._label_files.get(rec["file"])
+            if lrec is None:
+                raise DatasetError(f"label set {self.label!r} has no shard for {rec['file']}")
+            out["target"] = np.nan_to_num(self._read(lrec, self.target_field, local)).astype(self.dtype)
+            out["valid"] = self._read(lrec, "valid", local).astype(bool)
+        return out
+
+    def area_masks(self) -> dict:
+        """``name -> (ny, nx) bool`` of the evaluation areas (cell centres inside the rectangle)."""
+        g = self.grid
+        x = g["x_min_m"] + (np.arange(g["nx"]) + 0.5) * g["cell_size_m"]
+        y = g["y_min_m"] + (np.arange(g["ny"]) + 0.5) * g["cell_size_m"]
+        X, Y = np.meshgrid(x, y)
+        return {
+            name: (X >= x0) & (X < x1) & (Y >= y0) & (Y < y1)
+            for name, (x0, y0, x1, y1) in self.manifest.get("areas_m", {}).items()
+        }
+
+    def close(self):
+        for f in self._handles.values():
+            f.close()
+        self._handles = {}
