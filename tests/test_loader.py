@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import pickle
+import pickle  # noqa: TID251 (the test checks that the dataset pickles without handles)
 import subprocess
 import sys
 
@@ -77,7 +77,10 @@ def test_subsets_and_deterministic_shuffle(dataset):
     few = WhgenDataset(dataset, "train", "depth", indices=range(5))
     assert len(few) == 5 and int(few[4]["sample_index"]) == int(ds[4]["sample_index"])
     sub = ds.subset([3, 1])
-    assert [int(sub[i]["sample_index"]) for i in range(2)] == [int(ds[3]["sample_index"]), int(ds[1]["sample_index"])]
+    assert [int(sub[i]["sample_index"]) for i in range(2)] == [
+        int(ds[3]["sample_index"]),
+        int(ds[1]["sample_index"]),
+    ]
     a, b = ds.epoch_order(7, 0), ds.epoch_order(7, 0)
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, ds.epoch_order(7, 1)) and sorted(a) == list(range(len(ds)))
@@ -106,7 +109,9 @@ def test_two_worker_dataloader_reads_real_shards(dataset):
         seen += batch["sample_index"].tolist()
     assert sorted(seen) == sorted(int(ds[i]["sample_index"]) for i in range(len(ds)))
     ctx = torch.multiprocessing.get_context("spawn")
-    spawn = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=8, num_workers=2, multiprocessing_context=ctx)
+    spawn = torch.utils.data.DataLoader(
+        TorchDataset(ds), batch_size=8, num_workers=2, multiprocessing_context=ctx
+    )
     assert sum(len(b["target"]) for b in spawn) == len(ds)
 
 

@@ -77,7 +77,9 @@ class WhgenDataset:
         try:
             self.manifest = json.loads((self.root / "manifest.json").read_text(encoding="utf-8"))
         except (OSError, ValueError) as err:
-            raise DatasetError(f"{self.root / 'manifest.json'}: cannot read the manifest ({err})") from None
+            raise DatasetError(
+                f"{self.root / 'manifest.json'}: cannot read the manifest ({err})"
+            ) from None
         m = self.manifest
         self.split, self.task, self.verify, self.dtype = split, task, verify, np.dtype(dtype)
         self.window = int(window if task == "stage1" else (window or 0))
@@ -86,11 +88,15 @@ class WhgenDataset:
         shards = [s for s in m.get("shards", []) if s.get("split") == split]
         if not shards:
             splits = sorted({s.get("split") for s in m.get("shards", [])})
-            raise DatasetError(f"{self.root}: no split {split!r} (has: {', '.join(map(str, splits))})")
+            raise DatasetError(
+                f"{self.root}: no split {split!r} (has: {', '.join(map(str, splits))})"
+            )
         for s in shards:
             name = s["file"]
             if Path(name).name != name or name.startswith("."):
-                raise DatasetError(f"{self.root}: manifest names {name!r}, not a file of the dataset")
+                raise DatasetError(
+                    f"{self.root}: manifest names {name!r}, not a file of the dataset"
+                )
         self._shards = sorted(shards, key=lambda s: s["first_sample"])
         self._first = [int(s["first_sample"]) for s in self._shards]
         self._frames = int(m["frames_per_sequence"])
@@ -113,7 +119,9 @@ class WhgenDataset:
             raise DatasetError(f"{self.root}: has no label sets (run `whgen label {self.root}`)")
         if label is None:
             radio = [n for n, e in sets.items() if e.get("kind") == "radio"]
-            label = next(iter(sets)) if len(sets) == 1 else (radio[0] if radio else next(iter(sets)))
+            label = (
+                next(iter(sets)) if len(sets) == 1 else (radio[0] if radio else next(iter(sets)))
+            )
         if label not in sets:
             raise DatasetError(f"{self.root}: no label set {label!r} (has: {', '.join(sets)})")
         entry = sets[label]
@@ -123,7 +131,9 @@ class WhgenDataset:
 
     def _build_items(self) -> np.ndarray:
         """Global sample index of every item's target, in dataset order."""
-        ranges = [np.arange(s["first_sample"], s["first_sample"] + s["samples"]) for s in self._shards]
+        ranges = [
+            np.arange(s["first_sample"], s["first_sample"] + s["samples"]) for s in self._shards
+        ]
         samples = np.concatenate(ranges) if ranges else np.zeros(0, np.int64)
         if self.task == "stage1" or self.window:
             k = self.window
@@ -167,7 +177,9 @@ class WhgenDataset:
                 raise DatasetError(f"{path}: missing shard")
             if self.verify == "open":
                 if path.stat().st_size != rec["bytes"] or _sha256(path) != rec["sha256"]:
-                    raise DatasetError(f"{path}: does not match the manifest checksum (corrupted or truncated)")
+                    raise DatasetError(
+                        f"{path}: does not match the manifest checksum (corrupted or truncated)"
+                    )
             try:
                 f = h5py.File(path, "r")  # set HDF5_USE_FILE_LOCKING=FALSE on NFS
             except OSError as err:
@@ -185,7 +197,9 @@ class WhgenDataset:
         try:
             return self._open(rec["file"], rec)[name][local]
         except (OSError, RuntimeError) as err:
-            raise DatasetError(f"{self.root / rec['file']}: cannot read {name}[{local}] ({err})") from None
+            raise DatasetError(
+                f"{self.root / rec['file']}: cannot read {name}[{local}] ({err})"
+            ) from None
 
     def _depth(self, sample: int) -> np.ndarray:
         rec, local = self._locate(sample)
@@ -203,11 +217,15 @@ class WhgenDataset:
         }
         k = self.window
         if self.task == "stage1":
-            out["depth"] = np.stack([self._depth(s) for s in range(sample - k, sample)]).astype(self.dtype)
+            out["depth"] = np.stack([self._depth(s) for s in range(sample - k, sample)]).astype(
+                self.dtype
+            )
             out["target"] = self._depth(sample).astype(self.dtype)
             return out
         if k:
-            out["depth"] = np.stack([self._depth(s) for s in range(sample - k + 1, sample + 1)]).astype(self.dtype)
+            out["depth"] = np.stack(
+                [self._depth(s) for s in range(sample - k + 1, sample + 1)]
+            ).astype(self.dtype)
         else:
             out["depth"] = self._depth(sample).astype(self.dtype)
         if self.task == "stage2":
@@ -215,7 +233,9 @@ class WhgenDataset:
             lrec = self._label_files.get(rec["file"])
             if lrec is None:
                 raise DatasetError(f"label set {self.label!r} has no shard for {rec['file']}")
-            out["target"] = np.nan_to_num(self._read(lrec, self.target_field, local)).astype(self.dtype)
+            out["target"] = np.nan_to_num(self._read(lrec, self.target_field, local)).astype(
+                self.dtype
+            )
             out["valid"] = self._read(lrec, "valid", local).astype(bool)
         return out
 

@@ -10,6 +10,7 @@ from .info_cmd import info
 from .label_cmd import label
 from .presets_cmd import presets
 from .scenes_cmd import scenes
+from .train_cmd import evaluate, train
 from .verify_cmd import verify
 
 
@@ -24,3 +25,5 @@ main.add_command(presets)
 main.add_command(info)
 main.add_command(label)
 main.add_command(verify)
+main.add_command(train)
+main.add_command(evaluate)

@@ -1,0 +1,140 @@
+"""The slim training module: backbones, losses going down, PSNR, checkpoints, fine-tuning."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from click.testing import CliRunner  # noqa: E402
+
+from warehouse_gen.cli import main  # noqa: E402
+from warehouse_gen.labelling import label_dataset, resolve_label_sets  # noqa: E402
+from warehouse_gen.manifest import read_manifest  # noqa: E402
+from warehouse_gen.pipeline import generate_dataset  # noqa: E402
+from warehouse_gen.train.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
+from warehouse_gen.train.loop import evaluate, train  # noqa: E402
+from warehouse_gen.train.metrics import evaluate_maps, psnr  # noqa: E402
+from warehouse_gen.train.models import MODELS, build_model, n_params  # noqa: E402
+
+from .conftest import tiny_config  # noqa: E402
+
+#: Backbones must have about 0.6 M trainable parameters (the paper's budget).
+PARAM_RANGE = (450_000, 750_000)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("train") / "ds"
+    config = tiny_config(sequences={"scenes": 3, "frames": 6, "test_fraction": 0.34},
+                         render={"resolution": 32}, storage={"samples_per_shard": 6})  # fmt: skip
+    generate_dataset(config, out)
+    label_dataset(
+        out, resolve_label_sets(read_manifest(out), name="radio", overrides=["sbr_rays=1000"])
+    )
+    return out
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_backbones_have_the_papers_size_and_shapes(name):
+    for size in (64, 128):
+        m = build_model(name, 4, size)
+        assert PARAM_RANGE[0] < n_params(m) < PARAM_RANGE[1], (name, size, n_params(m))
+    y = build_model(name, 4, 32)(torch.rand(2, 4, 32, 32))
+    assert y.shape == (2, 1, 32, 32) and 0 <= float(y.min()) and float(y.max()) <= 1
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_one_tiny_run_lowers_the_loss(dataset, name):
+    losses = []
+    train(name, dataset, "stage1", window=2, epochs=4, batch_size=4, seed=0,
+          on_step=lambda step, total, loss: losses.append(loss))  # fmt: skip
+    k = max(1, len(losses) // 4)
+    assert np.mean(losses[-k:]) < np.mean(losses[:k])
+
+
+def test_psnr_against_a_hand_computation():
+    pred = np.zeros((1, 2, 2))
+    target = np.array([[[0.1, 0.2], [0.3, 0.4]]])
+    valid = np.array([[[True, True], [True, False]]])
+    mse = (0.01 + 0.04 + 0.09) / 3
+    r = evaluate_maps(pred, target, valid, {"left": np.array([[True, False], [True, False]])})
+    assert r["global"]["mse"] == pytest.approx(mse)
+    assert r["global"]["psnr_db"] == pytest.approx(10 * np.log10(1 / mse))
+    assert r["left"]["mse"] == pytest.approx((0.01 + 0.09) / 2)
+    assert psnr(0.0) == float("inf")
+
+
+def test_checkpoint_round_trip_and_weights_only(dataset, tmp_path):
+    model, config = train("cnn", dataset, "stage1", window=2, epochs=1, batch_size=8)
+    path = tmp_path / "m.pt"
+    save_checkpoint(path, model, config)
+    again, cfg = load_checkpoint(path)
+    assert cfg == json.loads(json.dumps(config))
+    x = torch.rand(1, 2, 32, 32)
+    model.eval()
+    again.eval()
+    torch.testing.assert_close(model(x), again(x))
+    evil = tmp_path / "evil.pt"
+    torch.save({"state_dict": {}, "config_json": "{}", "x": _Evil()}, evil)
+    with pytest.raises(ValueError, match="not a whgen checkpoint"):
+        load_checkpoint(evil)
+
+
+class _Evil:
+    def __reduce__(self):
+        return (print, ("this must never run",))
+
+
+def test_fine_tuning_starts_from_the_pretrained_weights(dataset):
+    pre = train("vit", dataset, "stage1", window=2, epochs=1, batch_size=8, seed=1)
+    tuned, cfg = train("vit", dataset, "radio", epochs=1, batch_size=8, lr=1e-12, init=pre)
+    scratch, _ = train("vit", dataset, "radio", window=2, epochs=1, batch_size=8, lr=1e-12, seed=5)
+    a, b, c = (dict(m.named_parameters()) for m in (pre[0], tuned, scratch))
+    for name in a:
+        torch.testing.assert_close(a[name], b[name], atol=1e-6, rtol=0)
+    assert any(not torch.allclose(a[n], c[n]) for n in a)
+    assert cfg["init"] == "stage1" and cfg["in_channels"] == 2
+    result = evaluate(tuned, cfg, dataset)
+    assert {"global", "area1", "area5", "inference_ms_per_map"} <= set(result)
+
+
+def test_train_and_evaluate_commands(dataset, tmp_path):
+    r = CliRunner()
+    ck = tmp_path / "s1.pt"
+    res = r.invoke(main, ["train", str(dataset), "--task", "stage1", "--model", "mlp", "--out", str(ck),
+                          "--epochs", "1", "--window", "2"], catch_exceptions=False)  # fmt: skip
+    assert res.exit_code == 0, res.output
+    res = r.invoke(
+        main, ["train", str(dataset), "--task", "stage1", "--model", "mlp", "--out", str(ck)]
+    )
+    assert res.exit_code == 1 and "--overwrite" in res.output
+    ft = tmp_path / "radio.pt"
+    res = r.invoke(main, ["train", str(dataset), "--task", "radio", "--model", "mlp", "--out", str(ft),
+                          "--init", str(ck), "--epochs", "1", "--limit", "4"])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    res = r.invoke(main, ["evaluate", str(ft), str(dataset), "--json"])
+    out = json.loads(res.output)
+    assert out["task"] == "radio" and np.isfinite(out["global"]["psnr_db"])
+    table = r.invoke(main, ["evaluate", str(ft), str(dataset)]).output
+    assert "area5" in table and "PSNR" in table
+    bad = r.invoke(main, ["train", str(dataset), "--task", "radio", "--model", "cnn", "--out",
+                          str(tmp_path / "x.pt"), "--init", str(ck)])  # fmt: skip
+    assert bad.exit_code == 2 and "mlp checkpoint" in bad.output
+    bad = r.invoke(
+        main,
+        [
+            "train",
+            str(dataset),
+            "--task",
+            "heat",
+            "--model",
+            "cnn",
+            "--out",
+            str(tmp_path / "y.pt"),
+        ],
+    )
+    assert bad.exit_code == 2 and "no heat label set" in bad.output

@@ -1,0 +1,153 @@
+"""Training and evaluation loops (the two-stage scheme of the MapViT paper, Algorithm 1)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+
+from warehouse_gen.loader import WhgenDataset
+from warehouse_gen.torchdata import TorchDataset
+
+from .metrics import evaluate_maps
+from .models import build_model, n_params
+
+#: Label task -> label kind; ``stage1`` is next-depth-map prediction.
+TASKS = {"stage1": None, "radio": "radio", "light": "light", "heat": "heat"}
+
+
+def task_dataset(
+    directory, task: str, split: str, window: int, label=None, limit=None
+) -> WhgenDataset:
+    """The loader view of a task: stage-1 windows, or depth -> label map."""
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r} (choose {', '.join(TASKS)})")
+    if task == "stage1":
+        ds = WhgenDataset(directory, split, "stage1", window=window)
+    else:
+        if label is None:
+            import json
+            from pathlib import Path
+
+            sets = json.loads((Path(directory) / "manifest.json").read_text())["labels"]
+            kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]]
+            if not kinds:
+                raise ValueError(
+                    f"{directory}: no {task} label set (run `whgen label {directory} --labels {task}`)"
+                )
+            label = kinds[0]
+        ds = WhgenDataset(directory, split, "stage2", window=0, label=label)
+    if limit is not None:
+        ds = ds.subset(range(min(int(limit), len(ds))))
+    return ds
+
+
+def _inputs(batch, in_channels: int):
+    x = batch["depth"]
+    if x.dim() == 3:  # a single frame: repeat it to the model's input channels
+        x = x.unsqueeze(1).expand(-1, in_channels, -1, -1)
+    return x.contiguous()
+
+
+def train(
+    model_name: str,
+    directory,
+    task: str,
+    *,
+    window: int = 4,
+    epochs: int = 10,
+    batch_size: int = 16,
+    lr: float = 1e-3,
+    seed: int = 0,
+    init: tuple | None = None,
+    limit: int | None = None,
+    label: str | None = None,
+    width: float = 1.0,
+    on_step: Callable[[int, int, float], None] | None = None,
+):
+    """Train one model; returns ``(model, config)``.
+
+    ``init`` = ``(model, config)`` of a checkpoint to start from (fine-tuning from the geometry
+    foundation model); otherwise from scratch. Adam, MSE (over valid cells for labels).
+    """
+    torch.manual_seed(seed)
+    ds = task_dataset(directory, task, "train", window, label, limit)
+    size = int(ds.grid["nx"])
+    if init is not None:
+        model, base = init
+        if base["model"] != model_name:
+            raise ValueError(f"--init is a {base['model']} checkpoint, not {model_name}")
+        in_channels = base["in_channels"]
+    else:
+        in_channels = window
+        model = build_model(model_name, in_channels, size, width)
+    tds = TorchDataset(ds)
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    steps = 0
+    total = epochs * int(np.ceil(len(ds) / batch_size))
+    model.train()
+    for epoch in range(epochs):
+        order = [int(i) for i in ds.epoch_order(seed, epoch)]
+        loader = torch.utils.data.DataLoader(
+            tds, batch_size=batch_size, sampler=order, num_workers=0
+        )
+        for batch in loader:
+            x = _inputs(batch, in_channels)
+            y = batch["target"].unsqueeze(1)
+            pred = model(x)
+            if "valid" in batch:
+                m = batch["valid"].unsqueeze(1).float()
+                loss = ((pred - y) ** 2 * m).sum() / m.sum().clamp(min=1.0)
+            else:
+                loss = torch.mean((pred - y) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            steps += 1
+            if on_step:
+                on_step(steps, total, float(loss))
+    config = {
+        "model": model_name,
+        "task": task,
+        "in_channels": in_channels,
+        "size": size,
+        "width": width,
+        "window": window,
+        "label": ds.label,
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "lr": lr,
+        "seed": seed,
+        "train_samples": len(ds),
+        "init": None if init is None else init[1].get("task"),
+        "params": n_params(model),
+    }
+    return model, config
+
+
+@torch.no_grad()
+def evaluate(model, config: dict, directory, split: str = "test", limit=None) -> dict:
+    """Global and per-area MSE/PSNR on a split, and inference time per map."""
+    ds = task_dataset(
+        directory, config["task"], split, config.get("window", 4), config.get("label"), limit
+    )
+    model.eval()
+    preds, targets, valid = [], [], []
+    t = 0.0
+    loader = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=16, num_workers=0)
+    for batch in loader:
+        x = _inputs(batch, config["in_channels"])
+        t0 = time.perf_counter()
+        p = model(x)[:, 0]
+        t += time.perf_counter() - t0
+        preds.append(p.numpy())
+        targets.append(batch["target"].numpy())
+        valid.append(batch["valid"].numpy() if "valid" in batch else np.ones(p.shape, bool))
+    result = evaluate_maps(
+        np.concatenate(preds), np.concatenate(targets), np.concatenate(valid), ds.area_masks()
+    )
+    result["samples"] = len(ds)
+    result["inference_ms_per_map"] = 1e3 * t / max(len(ds), 1)
+    return result
