@@ -58,3 +58,22 @@ def presets_file(tmp_path):
         )
     )
     return path
+
+
+def shard_arrays(directory) -> dict:
+    """Every dataset of every shard below ``directory`` (labels included), by
+    ``(relative file, dataset name)``."""
+    import h5py
+
+    out = {}
+    for path in sorted(directory.rglob("*.h5")):
+        with h5py.File(path, "r") as f:
+            names = []
+
+            def collect(name, obj, names=names):
+                if isinstance(obj, h5py.Dataset):
+                    names.append(name)
+
+            f.visititems(collect)
+            out.update({(str(path.relative_to(directory)), n): f[n][...] for n in names})
+    return out

@@ -18,7 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-import h5py
 import numpy as np
 import pytest
 
@@ -26,30 +25,15 @@ from warehouse_gen.errors import WhgenError
 from warehouse_gen.manifest import MANIFEST
 from warehouse_gen.pipeline import generate_dataset
 
-from .conftest import tiny_config
+from .conftest import shard_arrays, tiny_config
 
 #: Random kill delays [s] tried per test (seeded, so the test is deterministic in what it tries).
 KILL_POINTS = 5
 WHGEN = [sys.executable, "-m", "warehouse_gen.cli"]
 
 
-def arrays(directory: Path) -> dict:
-    out = {}
-    for path in sorted(directory.rglob("*.h5")):
-        with h5py.File(path, "r") as f:
-            names = []
-
-            def collect(name, obj, names=names):
-                if isinstance(obj, h5py.Dataset):
-                    names.append(name)
-
-            f.visititems(collect)
-            out.update({(str(path.relative_to(directory)), n): f[n][...] for n in names})
-    return out
-
-
-def assert_same_arrays(a: Path, b: Path):
-    ra, rb = arrays(a), arrays(b)
+def assert_same_shard_arrays(a: Path, b: Path):
+    ra, rb = shard_arrays(a), shard_arrays(b)
     assert ra.keys() == rb.keys()
     for k in ra:
         np.testing.assert_array_equal(ra[k], rb[k], err_msg=str(k))
@@ -111,11 +95,11 @@ def test_dask_cluster_gives_the_same_dataset(tmp_path, presets):
         r = whgen("scenes", "--preset", "k", "--presets", presets, "--out", remote,
                   "--scheduler", f"tcp://127.0.0.1:{port}")  # fmt: skip
         assert r.returncode == 0, r.stderr
-        assert_same_arrays(local, remote)
+        assert_same_shard_arrays(local, remote)
         r = whgen("label", remote, "--scheduler", f"tcp://127.0.0.1:{port}")
         assert r.returncode == 0, r.stderr
         assert whgen("label", local, "--workers", 2).returncode == 0
-        assert_same_arrays(local, remote)
+        assert_same_shard_arrays(local, remote)
         assert whgen("verify", remote).returncode == 0
     finally:
         for p in (worker, sched):
@@ -160,7 +144,7 @@ def test_sigkill_at_random_moments_then_resume(tmp_path, presets):
             assert again.returncode == 0, again.stderr
         assert not [p for p in out.rglob("*") if ".tmp" in p.name]
         assert not list(out.rglob(".whgen-progress.jsonl"))
-        assert_same_arrays(ref, out)
+        assert_same_shard_arrays(ref, out)
         m_ref = json.loads((ref / MANIFEST).read_text())
         m_out = json.loads((out / MANIFEST).read_text())
         assert [s["sha256"] for s in m_ref["shards"]] == [s["sha256"] for s in m_out["shards"]]

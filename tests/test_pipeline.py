@@ -15,23 +15,7 @@ from warehouse_gen.manifest import JOURNAL, MANIFEST
 from warehouse_gen.pipeline import generate_dataset
 from warehouse_gen.storage import read_scenes, sha256_file
 
-from .conftest import tiny_config
-
-
-def arrays(directory):
-    """Every dataset of every shard, by (file, dataset name)."""
-    out = {}
-    for path in sorted(directory.glob("*.h5")):
-        with h5py.File(path, "r") as f:
-            names = []
-
-            def collect(name, obj, names=names):
-                if isinstance(obj, h5py.Dataset):
-                    names.append(name)
-
-            f.visititems(collect)
-            out.update({(path.name, n): f[n][...] for n in names})
-    return out
+from .conftest import shard_arrays, tiny_config
 
 
 def test_manifest_and_shard_contents(tmp_path, tiny):
@@ -76,7 +60,7 @@ def test_bytes_do_not_depend_on_worker_count(tmp_path, tiny):
     a = generate_dataset(tiny, tmp_path / "w1", workers=1)
     b = generate_dataset(tiny, tmp_path / "w2", workers=2)
     assert [s["sha256"] for s in a["shards"]] == [s["sha256"] for s in b["shards"]]
-    ra, rb = arrays(tmp_path / "w1"), arrays(tmp_path / "w2")
+    ra, rb = shard_arrays(tmp_path / "w1"), shard_arrays(tmp_path / "w2")
     assert ra.keys() == rb.keys()
     for key in ra:
         np.testing.assert_array_equal(ra[key], rb[key])
