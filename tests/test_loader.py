@@ -144,3 +144,18 @@ def test_loader_imports_only_numpy_and_h5py():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_hugging_face_datasets_reads_the_shards(dataset):
+    """``datasets.load_dataset("hdf5", ...)`` (only where installed; not a dependency)."""
+    hf = pytest.importorskip("datasets")
+    m = read_manifest(dataset)
+    files = [
+        str(dataset / r["file"])
+        for r in m["labels"]["radio"]["shards"]
+        if r["scene_file"].startswith("train")
+    ]
+    ds = hf.load_dataset("hdf5", data_files={"train": files}, split="train").with_format("numpy")
+    ours = WhgenDataset(dataset, "train", "stage2", window=0)
+    assert len(ds) == len(ours)
+    np.testing.assert_array_equal(np.nan_to_num(ds[0]["rqmap"]), ours[0]["target"])
