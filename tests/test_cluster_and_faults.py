@@ -185,3 +185,14 @@ def test_unwritable_output_is_a_clear_error(tmp_path):
         generate_dataset(tiny_config(), blocker)
     with pytest.raises(OSError):
         generate_dataset(tiny_config(), blocker / "sub")
+
+
+def test_worker_version_mismatch_is_detected(tmp_path, monkeypatch):
+    """The client pretends to be another whgen; the (real, local) workers run this one."""
+    pytest.importorskip("distributed")
+    import warehouse_gen
+
+    monkeypatch.setattr(warehouse_gen, "__version__", "0.0.0-other")
+    with pytest.raises(WhgenError, match="whgen version mismatch: this client runs 0.0.0-other"):
+        generate_dataset(tiny_config(), tmp_path / "x", backend="dask", workers=1)
+    assert not (tmp_path / "x" / MANIFEST).exists()
