@@ -6,7 +6,6 @@ defaults below, which describe the paper's 50 x 50 x 8 m warehouse.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -461,7 +460,3 @@ class DatasetConfig(Config):
         from raytrace import GridSpec
 
         return GridSpec.covering(self.room.size_x_m, self.room.size_y_m, self.render.resolution)
-
-
-def is_close(a: float, b: float) -> bool:
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
