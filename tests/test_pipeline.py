@@ -124,8 +124,10 @@ def test_refuses_to_overwrite_a_different_dataset(tmp_path, tiny):
     with pytest.raises(DatasetExistsError, match="--overwrite"):
         generate_dataset(tiny_config(seed=99), tmp_path)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    (tmp_path / "labels" / "old").mkdir(parents=True)
+    (tmp_path / "labels" / "old" / "train-00000-of-00004.h5").write_bytes(b"stale")
     m = generate_dataset(tiny_config(seed=99), tmp_path, overwrite=True)
-    assert m["root_seed"] == 99
+    assert m["root_seed"] == 99 and not (tmp_path / "labels").exists()
 
 
 def test_refuses_a_foreign_non_empty_directory(tmp_path, tiny):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 
@@ -157,6 +158,8 @@ def generate_dataset(
     if overwrite:
         for p in _owned_files(out):
             p.unlink()
+        if (out / "labels").is_dir() and not (out / "labels").is_symlink():
+            shutil.rmtree(out / "labels")  # labels of the replaced scenes are whgen's too
     remove_temp_files(out)  # half-written files of a killed run
     tasks = plan_shards(config)
     done = _verified(out, tasks, journal)
