@@ -1,14 +1,16 @@
 """Reproduce the MapViT paper's comparisons on whgen data at a reduced, CPU-friendly scale.
 
-Scale (default): 64 x 64 maps; stage 1 on 20 sequences x 50 frames (1 000 frames, 9:1 split by
-sequence), window 4, 4 epochs; stage 2 on 250 independent scenes (9:1) labelled with the
-corner transmitter, fine-tuned from stage 1 for 12 epochs; few-shot transfer with 50 labelled
-samples, 30 epochs, with and without pre-training, for radio, illumination and temperature.
-Adam, lr 1e-3, MSE, batch 16, as in the paper (which trains 50-100 epochs at full scale).
+Scale (default ``--scale 2``, about 21 minutes on 2 cores): 64 x 64 maps; stage 1 on 40
+sequences x 100 frames (4 000 frames, 9:1 split by sequence), window 4, 8 epochs; stage 2 on 500
+independent scenes (9:1) labelled with the corner transmitter, fine-tuned from stage 1 for 24
+epochs; few-shot transfer with 50 labelled samples, 60 epochs, with and without pre-training,
+for radio, illumination and temperature. Adam, lr 1e-3, MSE, batch 16, as in the paper (which
+trains 50-100 epochs on 10k / 1k maps of 128 px).
 
-    python bench/reproduce.py --out out/reproduce [--scale 1.0] [--resolution 64]
+    python bench/reproduce.py --out out/reproduce [--scale 2] [--resolution 64]
 
-``--scale`` multiplies dataset sizes and epochs (e.g. 5 on a GPU machine). Prints the tables and
+``--scale`` multiplies the base sizes (20 sequences x 50 frames, 250 scenes) and epochs (4, 12,
+30); ``--scale 1`` takes about 5 minutes, larger scales suit a GPU machine. Prints the tables and
 writes ``results.json``.
 """
 
@@ -53,7 +55,7 @@ def build(out: Path, scale: float, res: int, workers: int):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("out/reproduce"))
-    ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--scale", type=float, default=2.0)
     ap.add_argument("--resolution", type=int, default=64)
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
