@@ -17,23 +17,28 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .backends import run_tasks
 from .configbase import ConfigError, from_dict
 from .errors import DatasetExistsError, ShardError, WhgenError
 from .labelconfig import LABEL_KINDS, LABEL_NAME
 from .labelscene import label_scene
 from .manifest import (
     MANIFEST,
-    append_journal,
     config_digest,
     read_journal,
     read_manifest,
     write_json_atomic,
 )
-from .pipeline import verify_written
+from .pipeline import run_journalled
 from .presets import apply_overrides
 from .seeding import label_rng
-from .storage import SCHEMA_VERSION, read_attr, remove_temp_files, sha256_file, temp_path
+from .storage import (
+    SCHEMA_VERSION,
+    file_matches,
+    read_attr,
+    remove_temp_files,
+    sha256_file,
+    temp_path,
+)
 
 LABELS_DIR = "labels"
 JOURNAL = ".whgen-progress.jsonl"
@@ -154,7 +159,7 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
     src = _scene_path(directory, scene_rec)
     if not src.is_file():
         raise ShardError(f"{src}: scene shard is missing")
-    if src.stat().st_size != scene_rec["bytes"] or sha256_file(src) != scene_rec["sha256"]:
+    if not file_matches(src, scene_rec["bytes"], scene_rec["sha256"]):
         raise ShardError(f"{src}: scene shard does not match its manifest checksum (corrupted?)")
     try:
         with h5py.File(src, "r") as f:
@@ -241,13 +246,7 @@ def label_dataset(
         done = {}
         for rec in manifest["shards"]:
             j = journal.get(rec["file"])
-            path = out_dir / rec["file"]
-            if (
-                j
-                and path.is_file()
-                and path.stat().st_size == j["bytes"]
-                and sha256_file(path) == j["sha256"]
-            ):
+            if j and file_matches(out_dir / rec["file"], j["bytes"], j["sha256"]):
                 done[rec["file"]] = LabelRecord(
                     j["file"], rec["file"], j["samples"], j["bytes"], j["sha256"]
                 )
@@ -266,12 +265,11 @@ def label_dataset(
             **cfg.range_attrs(),
         }
         jobs = [(str(directory), rec, name, cfg, manifest["root_seed"], attrs) for rec in todo]
-        for rec in run_tasks(
-            build_label_shard, jobs, workers=workers, backend=backend, scheduler=scheduler
-        ):
-            verify_written(directory / rec.file, rec.bytes, rec.sha256)
+        for rec in run_journalled(
+            build_label_shard, jobs, directory, out_dir, digest,
+            workers=workers, backend=backend, scheduler=scheduler,
+        ):  # fmt: skip
             done[rec.scene_file] = rec
-            append_journal(out_dir, dict(rec.to_dict(), config_sha256=digest))
             if on_shard:
                 on_shard(name, rec)
         manifest = read_manifest(directory)  # pick up label sets finished meanwhile

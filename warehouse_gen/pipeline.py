@@ -27,7 +27,7 @@ from .manifest import (
     read_journal,
     write_json_atomic,
 )
-from .storage import SCHEMA_VERSION, TMP_NAME, ShardRecord, remove_temp_files, sha256_file
+from .storage import SCHEMA_VERSION, TMP_NAME, ShardRecord, file_matches, remove_temp_files
 
 #: Files whgen owns in a dataset directory (what ``overwrite`` may delete).
 _OWNED = re.compile(
@@ -105,10 +105,7 @@ def _verified(out: Path, tasks: list[ShardTask], journal: dict) -> dict[str, Sha
     done = {}
     for task in tasks:
         rec = journal.get(task.file)
-        path = out / task.file
-        if rec is None or not path.is_file() or path.stat().st_size != rec.get("bytes"):
-            continue
-        if sha256_file(path) == rec.get("sha256"):
+        if rec is not None and file_matches(out / task.file, rec.get("bytes"), rec.get("sha256")):
             done[task.file] = ShardRecord(
                 task.file,
                 task.split,
@@ -169,12 +166,17 @@ def generate_dataset(
     # An existing manifest of this config stays until the new one replaces it: it still holds
     # the checksums of the good shards if this run is interrupted too.
     jobs = [(config, t, str(out), attrs) for t in todo]
-    for rec in run_tasks(
-        build_scene_shard, jobs, workers=workers, backend=backend, scheduler=scheduler
+    for rec in run_journalled(
+        build_scene_shard,
+        jobs,
+        out,
+        out,
+        digest,
+        workers=workers,
+        backend=backend,
+        scheduler=scheduler,
     ):
-        verify_written(out / rec.file, rec.bytes, rec.sha256)
         done[rec.file] = rec
-        append_journal(out, dict(rec.to_dict(), config_sha256=digest))
         if on_shard:
             on_shard(rec)
     manifest = _manifest(config, attrs, [done[t.file] for t in tasks])
@@ -183,9 +185,20 @@ def generate_dataset(
     return manifest
 
 
+def run_journalled(
+    fn, jobs, root: Path, journal_dir: Path, digest: str, *, workers, backend, scheduler
+):
+    """Run shard tasks; yield each returned record once the client has re-hashed the file it
+    names (``root / record.file``; shared filesystems lie) and appended it to the journal."""
+    for rec in run_tasks(fn, jobs, workers=workers, backend=backend, scheduler=scheduler):
+        verify_written(root / rec.file, rec.bytes, rec.sha256)
+        append_journal(journal_dir, dict(rec.to_dict(), config_sha256=digest))
+        yield rec
+
+
 def verify_written(path: Path, size: int, sha256: str) -> None:
-    """The client's check of a shard a worker reports as written (shared filesystems lie)."""
-    if not path.is_file() or path.stat().st_size != size or sha256_file(path) != sha256:
+    """The client's check of a shard a worker reports as written."""
+    if not file_matches(path, size, sha256):
         raise WhgenError(
             f"{path}: a worker reported this shard written, but it is missing or differs"
         )

@@ -74,6 +74,12 @@ def sha256_file(path, block: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
+def file_matches(path: Path, size, sha256) -> bool:
+    """Whether ``path`` exists with exactly this byte size and sha256 (size checked first)."""
+    path = Path(path)
+    return path.is_file() and path.stat().st_size == size and sha256_file(path) == sha256
+
+
 @dataclass(frozen=True)
 class ShardRecord:
     """What the manifest says of one shard."""
