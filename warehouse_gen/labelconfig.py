@@ -147,23 +147,13 @@ class RadioLabelConfig(Config):
         ]
 
     def radio_config(self, seed: int = 0):
+        """The library's RadioConfig: every field of it that this label set shares, by name."""
+        import dataclasses
+
         from labels.radio import RadioConfig
 
-        return RadioConfig(
-            frequency_hz=self.frequency_hz,
-            rx_height_m=self.rx_height_m,
-            direct=self.direct,
-            transmission=self.transmission,
-            image_order=self.image_order,
-            diffraction=self.diffraction,
-            sbr_rays=self.sbr_rays,
-            sbr_depth=self.sbr_depth,
-            coherent=self.coherent,
-            max_crossings=self.max_crossings,
-            rss_floor_dbm=self.rss_floor_dbm,
-            rss_max_dbm=self.rss_max_dbm,
-            seed=seed,
-        )
+        shared = {f.name for f in dataclasses.fields(RadioConfig)} - {"seed"}
+        return RadioConfig(**{name: getattr(self, name) for name in shared}, seed=seed)
 
 
 #: The paper's four lights along the central corridor (x = 0.5), as room fractions.

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 
 from warehouse_gen.labelling import label_dataset, resolve_label_sets
 from warehouse_gen.manifest import read_manifest
 
-from .options import BadInput, backend_options, overwrite_option, translate_errors, workers_option
+from .options import (
+    BadInput,
+    ShardProgress,
+    backend_options,
+    overwrite_option,
+    translate_errors,
+    workers_option,
+)
 
 
 @click.command()
@@ -52,18 +57,7 @@ def label(
     sets = resolve_label_sets(
         manifest, kinds=wanted, name=name, tx=tx, frequency_hz=frequency_hz, overrides=overrides
     )
-    bars = {}
-
-    def on_plan(set_name, total, todo):
-        if todo < total:
-            click.echo(f"{set_name}: resuming, {total - todo} of {total} shards done", err=True)
-        bars[set_name] = click.progressbar(length=todo, label=f"labels {set_name}", file=sys.stderr)
-        bars[set_name].__enter__()
-
-    def on_shard(set_name, record):
-        bars[set_name].update(1)
-
-    try:
+    with ShardProgress() as progress:
         manifest = label_dataset(
             directory,
             sets,
@@ -71,12 +65,14 @@ def label(
             backend=backend,
             scheduler=scheduler,
             overwrite=overwrite,
-            on_plan=on_plan,
-            on_shard=on_shard,
+            on_plan=lambda set_name, total, todo: progress.plan(
+                f"labels {set_name}",
+                total,
+                todo,
+                f"{set_name}: resuming, {{done}} of {{total}} shards done",
+            ),
+            on_shard=lambda set_name, record: progress.tick(f"labels {set_name}"),
         )
-    finally:
-        for bar in bars.values():
-            bar.__exit__(None, None, None)
     for set_name, cfg in sets.items():
         n = sum(r["samples"] for r in manifest["labels"][set_name]["shards"])
         click.echo(f"{set_name}: {n} {cfg.kind} maps in {directory}/labels/{set_name}", err=True)

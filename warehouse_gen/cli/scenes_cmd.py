@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
-
 import click
 
 from warehouse_gen.pipeline import generate_dataset
 from warehouse_gen.presets import resolve_preset
 
 from .options import (
+    ShardProgress,
     backend_options,
     overwrite_option,
     presets_option,
@@ -42,18 +41,7 @@ def scenes(preset, out_dir, seed, workers, backend, scheduler, overwrite, preset
     An interrupted run resumes when started again with the same command.
     """
     config = resolve_preset(preset, overrides, seed=seed, path=presets_path)
-    bar = {}
-
-    def on_plan(total, todo):
-        if todo < total:
-            click.echo(f"resuming: {total - todo} of {total} shards already complete", err=True)
-        bar["bar"] = click.progressbar(length=todo, label="shards", file=sys.stderr)
-        bar["bar"].__enter__()
-
-    def on_shard(record):
-        bar["bar"].update(1)
-
-    try:
+    with ShardProgress() as progress:
         manifest = generate_dataset(
             config,
             out_dir,
@@ -62,12 +50,9 @@ def scenes(preset, out_dir, seed, workers, backend, scheduler, overwrite, preset
             scheduler=scheduler,
             workers=workers,
             overwrite=overwrite,
-            on_plan=on_plan,
-            on_shard=on_shard,
+            on_plan=lambda total, todo: progress.plan("shards", total, todo),
+            on_shard=lambda record: progress.tick("shards"),
         )
-    finally:
-        if "bar" in bar:
-            bar["bar"].__exit__(None, None, None)
     click.echo(
         f"wrote {manifest['n_samples']} samples in {len(manifest['shards'])} shards to {out_dir}",
         err=True,
