@@ -1,7 +1,9 @@
-"""Every crossing of finite segments through closed solids, as entry/exit intervals.
+"""Every crossing of finite segments through closed solids and open sheets.
 
 Casters collect the raw hits along each segment (ordered or not); :func:`pair_hits` turns them
-into intervals per solid, so the length travelled inside each material is known.
+into intervals per solid, so the length travelled inside each material is known. A hit on an
+open surface (``solid == -1``: a scanned wall or floor that is one sheet of triangles) is a
+*sheet crossing*: an interval of zero length whose thickness the caller supplies.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ MAX_HITS_PER_SEGMENT = 512
 
 @dataclass(frozen=True, eq=False)
 class Crossings:
-    """Intervals of ``n`` segments inside closed solids.
+    """Intervals of ``n`` segments inside closed solids, and sheet crossings.
 
     Attributes (``k`` intervals, sorted by segment then entry distance)
     ----------
@@ -45,6 +47,10 @@ class Crossings:
         True where the exit face is parallel to the entry face (a slab crossing).
     normal_in : (k, 3) float64
         Unit normal of the entry face (0 where the segment starts inside).
+    triangle_in : (k,) int64
+        Triangle of the entry hit (-1 where the segment starts inside).
+    sheet : (k,) bool
+        True for a crossing of an open surface (``t_in == t_out``; ``parallel`` is True).
     blocked : (n,) bool
         Per segment: the search stopped at an entry into one of ``stop_materials``; intervals
         after that point are not reported.
@@ -61,6 +67,8 @@ class Crossings:
     cos_in: np.ndarray
     parallel: np.ndarray
     normal_in: np.ndarray
+    triangle_in: np.ndarray
+    sheet: np.ndarray
     blocked: np.ndarray
     truncated: np.ndarray
     n_segments: int
@@ -101,7 +109,7 @@ def pair_hits(
     n, seg, t, tri, directions, lengths, face_normals, face_material, face_solid, blocked,
     truncated=None,
 ):  # fmt: skip
-    """Pair raw hits into per-solid intervals.
+    """Pair raw hits into per-solid intervals; hits on open surfaces become sheet crossings.
 
     Parameters
     ----------
@@ -119,7 +127,8 @@ def pair_hits(
     tri = np.asarray(tri, dtype=np.int64)
     t = np.asarray(t, dtype=np.float64)
     solid = face_solid[tri] if len(tri) else np.zeros(0, np.int32)
-    keep = solid >= 0  # open surfaces have no interior
+    keep = solid >= 0  # open surfaces have no interior: each hit is a sheet crossing
+    sheet_seg, sheet_t, sheet_tri = seg[~keep], t[~keep], tri[~keep]
     seg, t, tri, solid = seg[keep], t[keep], tri[keep], solid[keep]
     normal = face_normals[tri]
     entering = np.einsum("ij,ij->i", normal, directions[seg]) < 0
@@ -154,25 +163,43 @@ def pair_hits(
     has_in = np.zeros(k, dtype=bool)
     has_out = np.zeros(k, dtype=bool)
     mat = face_material[tri[first]].astype(np.int16)
+    tri_in = np.full(k, -1, dtype=np.int64)
     i_in, i_out = interval[is_in], interval[~is_in]
     t_in[i_in] = t[is_in]
     n_in[i_in] = normal[is_in]
+    tri_in[i_in] = tri[is_in]
     has_in[i_in] = True
     cos_in[i_in] = np.abs(np.einsum("ij,ij->i", normal[is_in], directions[seg[is_in]]))
     t_out[i_out] = t[~is_in]
     n_out[i_out] = normal[~is_in]
     has_out[i_out] = True
     parallel = has_in & has_out & (np.einsum("ij,ij->i", n_in, n_out) < -PARALLEL_COS)
+    # Sheet crossings: zero-length intervals at each open-surface hit.
+    s_normal = face_normals[sheet_tri]
+    seg_of = np.concatenate([seg_of, sheet_seg])
+    t_in = np.concatenate([t_in, sheet_t])
+    t_out = np.concatenate([np.maximum(t_out, t_in[:k]), sheet_t])
+    mat = np.concatenate([mat, face_material[sheet_tri].astype(np.int16)])
+    solid_of = np.concatenate([solid[first], np.full(len(sheet_tri), -1)])
+    cos_in = np.concatenate(
+        [cos_in, np.abs(np.einsum("ij,ij->i", s_normal, directions[sheet_seg]))]
+    )
+    parallel = np.concatenate([parallel, np.ones(len(sheet_tri), dtype=bool)])
+    n_in = np.concatenate([n_in, s_normal])
+    tri_in = np.concatenate([tri_in, sheet_tri])
+    sheet = np.concatenate([np.zeros(k, dtype=bool), np.ones(len(sheet_tri), dtype=bool)])
     o = np.lexsort((t_in, seg_of))
     return Crossings(
         segment=seg_of[o].astype(np.int64),
         t_in_m=t_in[o],
-        t_out_m=np.maximum(t_out, t_in)[o],
+        t_out_m=t_out[o],
         material=mat[o],
-        solid=solid[first][o].astype(np.int32),
+        solid=solid_of[o].astype(np.int32),
         cos_in=cos_in[o],
         parallel=parallel[o],
         normal_in=n_in[o],
+        triangle_in=tri_in[o],
+        sheet=sheet[o],
         blocked=np.asarray(blocked, dtype=bool),
         truncated=truncated,
         n_segments=int(n),

@@ -94,7 +94,8 @@ class EmbreeCaster:
         return out
 
     def crossings(self, origins, ends, stop_materials=(), max_hits=None) -> Crossings:
-        """Every entry into and exit from a closed solid along each segment.
+        """Every entry into and exit from a closed solid, and every sheet crossing, along each
+        segment.
 
         Casts repeatedly, stepping :data:`~raytrace.crossings.SELF_HIT_OFFSET_M` past each hit.
 
@@ -103,7 +104,8 @@ class EmbreeCaster:
         origins, ends : (n, 3) float, metres
         stop_materials : iterable of int
             Stop following a segment at its first entry into one of these materials (an opaque
-            material: nothing behind it matters); the segment is marked ``blocked``.
+            material: nothing behind it matters), or its first hit on an open surface of one;
+            the segment is marked ``blocked``.
         max_hits : int, optional
             Stop following a segment after this many surface hits; it is marked ``truncated``
             (for callers that discard such paths anyway).
@@ -135,8 +137,10 @@ class EmbreeCaster:
             hit = tri != -1
             active, tri = active[hit], tri[hit].astype(np.int64)
             t_hit = t[active] + res["tfar"][hit].astype(np.float64)
+            # An opaque solid stops the segment where it enters; an opaque sheet from either side.
             entering_stop = stop[tri] & (
-                np.einsum("ij,ij->i", self._face_normals[tri], d[active]) < 0
+                (np.einsum("ij,ij->i", self._face_normals[tri], d[active]) < 0)
+                | (self.mesh.solid[tri] < 0)
             )
             blocked[active[entering_stop]] = True
             keep = ~entering_stop

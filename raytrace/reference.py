@@ -27,14 +27,14 @@ _DUPLICATE_T = 1e-9
 
 def _drop_edge_duplicates(ray, t, tri, solid):
     """A ray through an edge shared by two triangles of one solid hits both (the inclusive test):
-    keep one hit per (ray, solid, distance), as Embree's watertight test does."""
+    keep one hit per (ray, solid, distance), as Embree's watertight test does (open sheets,
+    ``solid == -1``, count as one surface: Embree steps past hits closer than that too)."""
     order = np.lexsort((t, solid[tri], ray))
     ray, t, tri = ray[order], t[order], tri[order]
     dup = np.zeros(len(ray), dtype=bool)
     dup[1:] = (
         (ray[1:] == ray[:-1]) & (solid[tri][1:] == solid[tri][:-1]) & (np.diff(t) < _DUPLICATE_T)
     )
-    dup &= solid[tri] >= 0
     return ray[~dup], tri[~dup]
 
 
@@ -98,6 +98,7 @@ class NumpyCaster:
             t = np.where((t > 0) & (t < length[sl, None]), t, np.inf)
             if self.mesh.n_triangles:
                 entering = np.einsum("tk,rk->rt", self._face_normals, d[sl]) < 0
+                entering |= (self.mesh.solid < 0)[None, :]  # an opaque sheet stops either way
                 stop_t = np.where(entering & stop[None, :], t, np.inf).min(axis=1)
                 blocked[sl] = np.isfinite(stop_t)
                 t = np.where(t < stop_t[:, None], t, np.inf)

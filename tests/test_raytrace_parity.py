@@ -161,3 +161,38 @@ def test_crossings_of_a_slab_and_a_segment_ending_inside():
         ]
         # a segment that starts or ends on a surface is not occluded by it
         assert caster.occluded([[1, 0, 0]], [[0, 0, 0]]).tolist() == [False]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_crossings_of_open_sheets_agree(seed):
+    """Random open quads (solid -1) mixed with boxes: the same sheet crossings, distances and
+    blocking by opaque sheets from either side, on both casters."""
+    rng = np.random.default_rng(seed)
+    boxes = boxes_to_mesh(random_boxes(rng, 20), rng.integers(0, 3, 20))
+    quads = []
+    for _ in range(30):
+        c = rng.uniform(0, 50, 3)
+        u, w = rng.normal(size=(2, 3))
+        quads.append([c, c + 4 * u, c + 4 * u + 4 * w, c + 4 * w])
+    qv = np.asarray(quads).reshape(-1, 3)
+    qf = (np.array([[0, 1, 2], [0, 2, 3]])[None] + 4 * np.arange(30)[:, None, None]).reshape(-1, 3)
+    mesh = TriangleMesh(
+        np.concatenate([boxes.vertices, qv]),
+        np.concatenate([boxes.faces, qf + len(boxes.vertices)]),
+        np.concatenate([boxes.material, rng.integers(0, 3, len(qf))]),
+        np.concatenate([boxes.solid, np.full(len(qf), -1)]),
+    )
+    o = rng.uniform(-5, 55, (1500, 3))
+    e = rng.uniform(-5, 55, (1500, 3))
+    a = EmbreeCaster(mesh).crossings(o, e, stop_materials=[1])
+    b = NumpyCaster(mesh).crossings(o, e, stop_materials=[1])
+    assert a.sheet.any() and (a.blocked & (a.count() == 0)).any()
+    same = (a.count() == b.count()) & (a.blocked == b.blocked)
+    assert same.mean() >= HIT_AGREEMENT - 0.004  # grazing edges in float32
+    for cross in (a, b):
+        assert (cross.t_in_m[cross.sheet] == cross.t_out_m[cross.sheet]).all()
+        assert (cross.triangle_in[cross.sheet] >= boxes.n_triangles).all()
+    ok = np.flatnonzero(same)
+    sa = np.isin(a.segment, ok) & a.sheet
+    sb = np.isin(b.segment, ok) & b.sheet
+    np.testing.assert_allclose(a.t_in_m[sa], b.t_in_m[sb], atol=DIST_TOL_M, rtol=DIST_RTOL)
