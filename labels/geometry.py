@@ -10,6 +10,8 @@ import numpy as np
 from raytrace import GridSpec, TriangleMesh, make_caster
 from raytrace.crossings import SELF_HIT_OFFSET_M
 
+from .materials import DEFAULT_SHEET_THICKNESS_M
+
 #: A triangle belongs to a plane if its normal is within this cosine of the plane's axis and
 #: its vertices within PLANE_TOL_M of the plane.
 PLANE_COS = 0.9999
@@ -37,7 +39,8 @@ class LabelScene:
     Parameters
     ----------
     mesh : TriangleMesh
-        All geometry (closed solids, ``solid`` ids set), including floor, walls and ceiling.
+        All geometry, including floor, walls and ceiling: closed solids (``solid`` ids set)
+        and open sheets (``solid == -1``, crossed as slabs of ``sheet_thickness_m``).
     materials : dict of material id -> material name
     bounds_m : ((x0, y0, z0), (x1, y1, z1)) or None
         The room interior: transmitters must lie inside it, receivers outside it are invalid,
@@ -46,6 +49,12 @@ class LabelScene:
         Large reflecting planes for the image method (see :func:`room_planes` for the six
         faces of a box room). Their triangles in ``mesh`` are recognised by position.
     backend : ray caster backend ("embree" or "numpy")
+    sheet_thickness_m : (nt,) float, metres, optional
+        Slab thickness of each triangle where it is part of an open sheet; default
+        :data:`labels.materials.DEFAULT_SHEET_THICKNESS_M` of its material.
+    overhead : (nt,) bool, optional
+        Triangles above the space the labels describe (a scanned ceiling and roof): left out
+        of the diffraction height profile, kept for every ray.
     """
 
     mesh: TriangleMesh
@@ -53,14 +62,45 @@ class LabelScene:
     bounds_m: tuple | None = None
     planes: tuple = ()
     backend: str = "embree"
+    sheet_thickness_m: np.ndarray | None = None
+    overhead: np.ndarray | None = None
 
     def __post_init__(self):
         if self.planes and self.bounds_m is None:
             raise ValueError("LabelScene.planes need bounds_m (the extent of the planes)")
+        nt = self.mesh.n_triangles
+        for name in ("sheet_thickness_m", "overhead"):
+            value = getattr(self, name)
+            if value is not None and np.shape(value) != (nt,):
+                raise ValueError(
+                    f"LabelScene.{name} must have shape ({nt},), got {np.shape(value)}"
+                )
 
     @cached_property
     def caster(self):
         return make_caster(self.mesh, self.backend)
+
+    @cached_property
+    def profile_caster(self):
+        """A caster without the ``overhead`` triangles (the caster itself if there are none)."""
+        if self.overhead is None or not np.any(self.overhead):
+            return self.caster
+        keep = ~np.asarray(self.overhead, dtype=bool)
+        m = self.mesh
+        return make_caster(
+            TriangleMesh(m.vertices, m.faces[keep], m.material[keep], m.solid[keep]), self.backend
+        )
+
+    @cached_property
+    def sheet_thickness_table(self) -> np.ndarray:
+        """(nt,) float64, metres: the slab thickness of every triangle crossed as a sheet."""
+        if self.sheet_thickness_m is not None:
+            return np.asarray(self.sheet_thickness_m, dtype=np.float64)
+        by_id = np.zeros(int(self.mesh.material.max(initial=0)) + 1)
+        for mid, name in self.materials.items():
+            if 0 <= mid < len(by_id):
+                by_id[mid] = DEFAULT_SHEET_THICKNESS_M.get(name, 0.0)
+        return by_id[self.mesh.material]
 
     @cached_property
     def plane_triangle(self) -> np.ndarray:

@@ -104,6 +104,25 @@ MATERIALS: dict[str, RadioMaterial] = {
 }
 
 
+#: Thickness [m] of an open surface of each material (one sheet of triangles, as scans and
+#: simple CAD models give for walls and floors) when the user states none: typical building
+#: elements (whgen's choice, not from P.2040), used by the P.2040 single-slab formula.
+DEFAULT_SHEET_THICKNESS_M: dict[str, float] = {
+    "concrete": 0.20,
+    "brick": 0.12,
+    "plasterboard": 0.0125,
+    "wood": 0.03,
+    "glass": 0.006,
+    "ceiling_board": 0.015,
+    "chipboard": 0.018,
+    "plywood": 0.018,
+    "marble": 0.03,
+    "metal": 0.002,
+    "cardboard": 0.005,
+    "human_body": 0.30,
+}
+
+
 def get_material(name: str) -> RadioMaterial:
     try:
         return MATERIALS[name]

@@ -26,7 +26,7 @@ from warehouse_gen.meshing import boxes_to_mesh
 
 FRIIS_TOL_DB = 0.1
 TWO_RAY_TOL_DB = 0.5
-SLAB_TOL_DB = 0.2
+SLAB_TOL_DB = 0.2  # closed slabs and open sheets of a stated thickness alike
 RECIPROCITY_TOL_DB = 0.5
 KNIFE_EDGE_TOL_DB = 0.5
 F_HZ = 3.5e9
@@ -131,6 +131,54 @@ def test_one_slab_between_tx_and_rx(mid, thickness):
     np.testing.assert_allclose(m.path_gain_db[0, ok], expect[ok], atol=SLAB_TOL_DB)
     assert np.isnan(m.rss_dbm[0, inside]).all() and (m.rqmap[0, inside] == 0).all()
     assert not m.los[0, behind].any() and m.los[0, x < 5.5].all()
+
+
+def sheet_scene(material_id, thickness_m, x0=5.5, flip=False):
+    """One open sheet (two triangles, no interior) at x = x0 with a stated slab thickness."""
+    v = np.array([[x0, -50, -50], [x0, 50, -50], [x0, 50, 50], [x0, -50, 50]], float)
+    f = np.array([[0, 1, 2], [0, 2, 3]])
+    mesh = TriangleMesh(v, f[:, ::-1] if flip else f, [material_id] * 2)  # solid = -1
+    return LabelScene(mesh, NAMES, sheet_thickness_m=np.full(2, thickness_m))
+
+
+@pytest.mark.parametrize(
+    ("mid", "thickness", "flip"), [(0, 0.2, False), (3, 0.04, True), (2, 0.5, False)]
+)
+def test_one_sheet_is_one_slab(mid, thickness, flip):
+    """A single-sheet wall (a scan's wall) transmits like the P.2040 slab of its stated thickness,
+    whichever way its triangles face."""
+    tx = Transmitter((0.0, 0.0, 1.5))
+    m = label_radio(
+        sheet_scene(mid, thickness, flip=flip), tx, line_grid(12), RadioConfig(**DIRECT_ONLY)
+    )
+    eps = get_material(NAMES[mid]).relative_permittivity(F_HZ)
+    x = np.arange(1, 13, dtype=float)
+    expect = -ref_fspl_db(x, F_HZ) + np.where(
+        x > 5.5, 10 * np.log10(ref_slab_power(eps, thickness, F_HZ)), 0.0
+    )
+    assert m.valid.all()  # a sheet has no inside
+    np.testing.assert_allclose(m.path_gain_db[0], expect, atol=SLAB_TOL_DB)
+    assert not m.los[0, x > 5.5].any() and m.los[0, x < 5.5].all()
+
+
+def test_oblique_sheet_matches_the_closed_slab():
+    """At 40 degrees a 0.2 m concrete sheet and a 0.2 m concrete box give the same loss."""
+    tx = Transmitter((0.0, 0.0, 1.5))
+    grid = GridSpec(9.5, 10 * np.tan(np.radians(40)) - 0.5, 1.0, nx=1, ny=1)
+    a = label_radio(sheet_scene(0, 0.2), tx, grid, RadioConfig(**DIRECT_ONLY))
+    b = label_radio(slab_scene(0, 0.2), tx, grid, RadioConfig(**DIRECT_ONLY))
+    assert a.path_gain_db[0, 0] == pytest.approx(b.path_gain_db[0, 0], abs=0.01)
+
+
+def test_a_metal_sheet_blocks_from_both_sides():
+    tx = Transmitter((0.0, 0.0, 1.5))
+    for flip in (False, True):
+        m = label_radio(
+            sheet_scene(1, 0.002, flip=flip), tx, line_grid(12), RadioConfig(**DIRECT_ONLY)
+        )
+        x = np.arange(1, 13)
+        assert np.isneginf(m.path_gain_db[0, x > 5.5]).all()
+        assert np.isfinite(m.path_gain_db[0, x < 5.5]).all()
 
 
 def test_oblique_slab_uses_the_slab_thickness():

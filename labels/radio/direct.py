@@ -32,6 +32,7 @@ def direct_paths(scene, tx, rx, config, eta_table, opaque) -> DirectPaths:
         config.frequency_hz,
         enabled=config.transmission,
         max_crossings=config.max_crossings,
+        sheet_thickness_m=scene.sheet_thickness_table,
     )
     gain, field, _, _ = line_of_sight_gain(tx, rx, config.frequency_hz)
     return DirectPaths(gain * power, field * field_t, cross.clear())

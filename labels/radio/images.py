@@ -89,7 +89,8 @@ def image_paths(scene, tx, rx, config, eta_table, opaque):
                 start, end, stop_materials=opaque, max_hits=2 * config.max_crossings + 1
             )
             pw, fl = path_transmission(cross, eta_table, config.frequency_hz,
-                                       enabled=config.transmission, max_crossings=config.max_crossings)  # fmt: skip
+                                       enabled=config.transmission, max_crossings=config.max_crossings,
+                                       sheet_thickness_m=scene.sheet_thickness_table)  # fmt: skip
             power[alive] *= pw
             fld[alive] *= fl
         fld[power == 0] = 0.0

@@ -8,22 +8,35 @@ from labels.electromagnetics import slab_coefficients, unpolarised_power
 from raytrace.crossings import Crossings
 
 
-def slab_thickness_m(cross: Crossings, eta) -> np.ndarray:
+def slab_thickness_m(cross: Crossings, eta, sheet_thickness_m=None) -> np.ndarray:
     """Slab thickness for each crossing.
 
     Through parallel faces the chord ``L`` and the thickness are related by ``d = L cos(theta_i)``
     (exact). Through non-parallel faces (a corner cut) there is no slab; whgen uses
-    ``d = L cos(theta_t)`` so that the refracted path inside equals the chord.
+    ``d = L cos(theta_t)`` so that the refracted path inside equals the chord. A sheet crossing
+    (an open surface) has the thickness ``sheet_thickness_m[triangle]`` given for its triangle.
     """
     length = cross.length_m
     cos_i = np.clip(cross.cos_in, 0.0, 1.0)
     sin2_t = (1.0 - cos_i**2) / np.maximum(np.real(eta), 1.0)
     cos_t = np.sqrt(np.clip(1.0 - sin2_t, 0.0, 1.0))
-    return np.where(cross.parallel, length * cos_i, length * cos_t)
+    d = np.where(cross.parallel, length * cos_i, length * cos_t)
+    if cross.sheet.any():
+        if sheet_thickness_m is None:
+            raise ValueError("sheet crossings need sheet_thickness_m (one value per triangle)")
+        table = np.asarray(sheet_thickness_m, dtype=np.float64)
+        d = np.where(cross.sheet, table[np.where(cross.sheet, cross.triangle_in, 0)], d)
+    return d
 
 
 def path_transmission(
-    cross: Crossings, eta_table, frequency_hz, *, enabled=True, max_crossings=None
+    cross: Crossings,
+    eta_table,
+    frequency_hz,
+    *,
+    enabled=True,
+    max_crossings=None,
+    sheet_thickness_m=None,
 ):
     """Transmission of every segment through everything it crosses.
 
@@ -33,6 +46,7 @@ def path_transmission(
     eta_table : (n_materials,) complex relative permittivity per material id
     enabled : False: any crossing blocks the path (no transmission mechanism)
     max_crossings : int or None: segments crossing more solids are dropped
+    sheet_thickness_m : (nt,) float, metres: slab thickness of each open-surface triangle
 
     Returns
     -------
@@ -53,7 +67,7 @@ def path_transmission(
         dead |= count > max_crossings
     if len(cross.segment):
         eta = np.asarray(eta_table)[cross.material]
-        d = slab_thickness_m(cross, eta)
+        d = slab_thickness_m(cross, eta, sheet_thickness_m)
         _, (t_te, t_tm) = slab_coefficients(eta, d, cross.cos_in, frequency_hz)
         p = np.maximum(unpolarised_power(t_te, t_tm), 1e-300)
         horizontal_face = np.abs(cross.normal_in[:, 2]) > 0.5
