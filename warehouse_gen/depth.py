@@ -11,8 +11,8 @@ import numpy as np
 
 from raytrace import GridSpec, TriangleMesh, make_caster
 
-from .meshing import scene_to_mesh
-from .scene import Scene
+from .meshing import boxes_to_mesh, join_meshes, surface_to_mesh
+from .scene import KINDS, Scene
 
 #: Rays start this far above the room height, so geometry touching the ceiling plane is seen.
 RAY_START_ABOVE_M = 1.0
@@ -42,8 +42,14 @@ def render_depth_mesh(
 
 
 def depth_mesh(scene: Scene) -> TriangleMesh:
-    """The triangles a depth map needs: up-facing faces of every box except the ceiling."""
-    return scene_to_mesh(scene.without_kinds("ceiling"), faces="up")
+    """The triangles a depth map needs: up-facing faces of every box except the ceiling, and
+    every triangle of an imported surface except its ceiling (any of them may face up)."""
+    boxes = scene.without_kinds("ceiling")
+    mesh = boxes_to_mesh(boxes.boxes, boxes.material, faces="up")
+    if scene.surface is not None:
+        below = scene.surface.kind != KINDS["ceiling"]
+        mesh = join_meshes(mesh, surface_to_mesh(scene.surface, below))
+    return mesh
 
 
 def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.ndarray:

@@ -17,4 +17,8 @@ class ShardError(WhgenError):
     """A shard file is missing, truncated, corrupted or does not match the manifest."""
 
 
-__all__ = ["ConfigError", "DatasetExistsError", "ShardError", "WhgenError"]
+class MeshImportError(WhgenError):
+    """A mesh file that whgen cannot import (unreadable, empty, absurd, too large)."""
+
+
+__all__ = ["ConfigError", "DatasetExistsError", "MeshImportError", "ShardError", "WhgenError"]

@@ -28,6 +28,8 @@ def dataset_info(directory) -> dict:
         "cell_size_m": grid.get("cell_size_m"),
         "depth_dtype": m.get("depth_dtype"),
         "room_size_m": m.get("room_size_m"),
+        "source": m.get("config", {}).get("source") if m.get("source") == "import" else None,
+        "import_offset_m": m.get("import_offset_m"),
         "bytes_on_disk": on_disk,
         "labels": {
             name: {
@@ -59,6 +61,14 @@ def format_info(info: dict) -> str:
         f"shards       {info['n_shards']}",
         f"resolution   {ny} x {nx} (ny x nx), {info['cell_size_m']:.4g} m cells, depth {info['depth_dtype']}",
         f"room         {' x '.join(f'{v:g}' for v in info['room_size_m'])} m",
+    ]
+    if info.get("source"):
+        src, off = info["source"], info.get("import_offset_m") or [0, 0, 0]
+        lines.append(
+            f"imported     {src.get('file')} ({src.get('format')}, sha256 {str(src.get('sha256'))[:12]}), "
+            f"whgen origin at ({', '.join(f'{v:g}' for v in off)}) m of the file"
+        )
+    lines += [
         f"on disk      {_human(info['bytes_on_disk'])}",
     ]
     if not info["labels"]:

@@ -105,6 +105,11 @@ class WhgenDataset:
         if task == "stage2":
             self._setup_label(label, target_field)
         self._items = self._build_items()
+        if not len(self._items) and m.get("n_samples"):
+            raise DatasetError(
+                f"{self.root}: window={self.window} leaves no items: sequences have "
+                f"{self._frames} frames (pass window=0 for single frames)"
+            )
         if indices is not None:
             idx = np.asarray(list(indices), dtype=np.int64)
             if len(idx) and (idx.min() < 0 or idx.max() >= len(self._items)):

@@ -73,14 +73,46 @@ def boxes_to_mesh(boxes: np.ndarray, material: np.ndarray, faces: str = "all") -
     return TriangleMesh(vertices, tri, mat, solid)
 
 
+def join_meshes(a: TriangleMesh, b: TriangleMesh) -> TriangleMesh:
+    """``a`` then ``b`` in one mesh; ``b``'s solid ids move past ``a``'s (sheets stay -1)."""
+    shift = int(a.solid.max(initial=-1)) + 1
+    return TriangleMesh(
+        np.concatenate([a.vertices, b.vertices]),
+        np.concatenate([a.faces, b.faces + len(a.vertices)]),
+        np.concatenate([a.material, b.material]),
+        np.concatenate([a.solid, np.where(b.solid >= 0, b.solid + shift, -1)]),
+    )
+
+
+def surface_to_mesh(surface, keep=None) -> TriangleMesh:
+    """The triangles of a :class:`~warehouse_gen.scene.SurfaceMesh` (those where ``keep``)."""
+    keep = slice(None) if keep is None else np.asarray(keep, dtype=bool)
+    return TriangleMesh(
+        surface.vertices, surface.faces[keep], surface.material[keep], surface.solid[keep]
+    )
+
+
 def scene_to_mesh(scene: Scene, faces: str = "all") -> TriangleMesh:
-    """Triangulate every box of ``scene`` (see :func:`boxes_to_mesh`)."""
-    return boxes_to_mesh(scene.boxes, scene.material, faces=faces)
+    """Triangulate every box of ``scene`` (see :func:`boxes_to_mesh`); an imported surface
+    follows the boxes' triangles, whole."""
+    mesh = boxes_to_mesh(scene.boxes, scene.material, faces=faces)
+    if scene.surface is not None:
+        mesh = join_meshes(mesh, surface_to_mesh(scene.surface))
+    return mesh
+
+
+def scene_kinds(scene: Scene, faces: str = "all") -> np.ndarray:
+    """(nt,) uint8 kind id of every triangle of :func:`scene_to_mesh`."""
+    per_box = len(_BOX_FACES) if faces == "all" else len(_UP_FACES)
+    kinds = [np.repeat(scene.kind, per_box)]
+    if scene.surface is not None:
+        kinds.append(scene.surface.kind)
+    return np.concatenate(kinds).astype(np.uint8)
 
 
 def scene_to_trimesh(scene: Scene):
     """A :class:`trimesh.Trimesh` of the scene for viewing or export (``face_attributes``:
     ``material`` and ``kind``)."""
     mesh = scene_to_mesh(scene).to_trimesh()
-    mesh.face_attributes["kind"] = np.repeat(scene.kind, len(_BOX_FACES))
+    mesh.face_attributes["kind"] = scene_kinds(scene)
     return mesh

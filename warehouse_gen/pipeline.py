@@ -101,6 +101,23 @@ def prepare_output(out: Path, digest: str, overwrite: bool) -> dict[str, dict]:
     return {}
 
 
+def claim_output(out: Path, digest: str, overwrite: bool) -> dict[str, dict]:
+    """Make ``out`` ready for the dataset of config ``digest``: refuse other data unless
+    ``overwrite`` (then delete only whgen's files, labels included), drop temporary files of a
+    killed run; returns the journal records usable for resuming."""
+    journal = prepare_output(out, digest, overwrite)
+    out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK):
+        raise WhgenError(f"{out}: directory is not writable")
+    if overwrite:
+        for p in _owned_files(out):
+            p.unlink()
+        if (out / "labels").is_dir() and not (out / "labels").is_symlink():
+            shutil.rmtree(out / "labels")  # labels of the replaced scenes are whgen's too
+    remove_temp_files(out)  # half-written files of a killed run
+    return journal
+
+
 def _verified(out: Path, tasks: list[ShardTask], journal: dict) -> dict[str, ShardRecord]:
     done = {}
     for task in tasks:
@@ -148,16 +165,7 @@ def generate_dataset(
     out = Path(out_dir)
     attrs = dataset_attrs(config, preset)
     digest = attrs["config_sha256"]
-    journal = prepare_output(out, digest, overwrite)
-    out.mkdir(parents=True, exist_ok=True)
-    if not os.access(out, os.W_OK):
-        raise WhgenError(f"{out}: directory is not writable")
-    if overwrite:
-        for p in _owned_files(out):
-            p.unlink()
-        if (out / "labels").is_dir() and not (out / "labels").is_symlink():
-            shutil.rmtree(out / "labels")  # labels of the replaced scenes are whgen's too
-    remove_temp_files(out)  # half-written files of a killed run
+    journal = claim_output(out, digest, overwrite)
     tasks = plan_shards(config)
     done = _verified(out, tasks, journal)
     todo = [t for t in tasks if t.file not in done]

@@ -21,6 +21,7 @@ KINDS: dict[str, int] = {
     "person": 6,
     "agv": 7,
     "forklift": 8,
+    "scanned": 9,  # a triangle of an imported mesh that is not floor, wall or ceiling
 }
 
 #: Materials, named after ITU-R P.2040-3 Table 3 where listed there (cardboard is not).
@@ -36,6 +37,8 @@ MATERIALS: dict[str, int] = {
     "chipboard": 7,
     "plywood": 8,
     "human_body": 9,
+    "ceiling_board": 10,
+    "marble": 11,
 }
 
 #: Gap left between boxes that touch in reality (goods on beams or on the floor, beams against
@@ -46,6 +49,57 @@ CONTACT_GAP_M = 1e-3
 
 KIND_NAMES = {v: k for k, v in KINDS.items()}
 MATERIAL_NAMES = {v: k for k, v in MATERIALS.items()}
+
+
+@dataclass(frozen=True, eq=False)
+class SurfaceMesh:
+    """Triangles stored as they are (an imported scan or CAD model), not as boxes.
+
+    Attributes
+    ----------
+    vertices : (nv, 3) float32, metres
+    faces : (nt, 3) int32
+    material : (nt,) uint8
+        Ids from :data:`MATERIALS`.
+    kind : (nt,) uint8
+        Ids from :data:`KINDS` (``floor``, ``wall``, ``ceiling`` or ``scanned``).
+    solid : (nt,) int32
+        Id of the closed component a triangle bounds, ``-1`` for open sheets.
+    sheet_thickness_m : (nt,) float32, metres
+        Slab thickness radio waves see where a sheet is crossed (unused for closed solids).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    material: np.ndarray
+    kind: np.ndarray
+    solid: np.ndarray
+    sheet_thickness_m: np.ndarray
+
+    def __post_init__(self):
+        v = np.ascontiguousarray(self.vertices, dtype=np.float32)
+        f = np.ascontiguousarray(self.faces, dtype=np.int32)
+        nt = len(f)
+        if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
+            raise ValueError(f"surface vertices {v.shape} / faces {f.shape} must be (n, 3)")
+        if not np.isfinite(v).all():
+            raise ValueError("surface vertices contain NaN or infinite coordinates")
+        if nt and (f.min() < 0 or f.max() >= len(v)):
+            raise ValueError(f"surface faces index vertices outside [0, {len(v)})")
+        for name, dtype in (
+            ("material", np.uint8), ("kind", np.uint8), ("solid", np.int32),
+            ("sheet_thickness_m", np.float32),
+        ):  # fmt: skip
+            a = np.ascontiguousarray(getattr(self, name), dtype=dtype)
+            if a.shape != (nt,):
+                raise ValueError(f"surface {name} must have shape ({nt},), got {a.shape}")
+            object.__setattr__(self, name, a)
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "faces", f)
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.faces)
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,13 +116,16 @@ class Scene:
         Ids from :data:`MATERIALS`.
     room_size_m : (3,) float
         Interior size ``(x, y, z)``; the interior is ``[0, sx] x [0, sy] x [0, sz]``.
-        Floor, walls and ceiling are boxes *outside* the interior.
+        Floor, walls and ceiling are boxes *outside* the interior, or part of ``surface``.
+    surface : SurfaceMesh, optional
+        Triangles of an imported building (``whgen import``), besides the boxes.
     """
 
     boxes: np.ndarray
     kind: np.ndarray
     material: np.ndarray
     room_size_m: tuple[float, float, float]
+    surface: SurfaceMesh | None = None
 
     def __post_init__(self):
         b = np.ascontiguousarray(self.boxes, dtype=np.float32).reshape(-1, 2, 3)
@@ -93,7 +150,9 @@ class Scene:
     def select(self, mask) -> Scene:
         """The sub-scene of the boxes where ``mask`` is true."""
         mask = np.asarray(mask)
-        return Scene(self.boxes[mask], self.kind[mask], self.material[mask], self.room_size_m)
+        return Scene(
+            self.boxes[mask], self.kind[mask], self.material[mask], self.room_size_m, self.surface
+        )
 
     def without_kinds(self, *names: str) -> Scene:
         """The scene without boxes of the named kinds (e.g. ``"ceiling"``)."""
@@ -106,13 +165,14 @@ class Scene:
 
     @staticmethod
     def concatenate(parts: list[Scene]) -> Scene:
-        """Join scenes of the same room."""
+        """Join scenes of the same room (the surface of the first part is kept)."""
         room = parts[0].room_size_m
         return Scene(
             np.concatenate([p.boxes for p in parts]),
             np.concatenate([p.kind for p in parts]),
             np.concatenate([p.material for p in parts]),
             room,
+            parts[0].surface,
         )
 
 

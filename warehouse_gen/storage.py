@@ -2,8 +2,9 @@
 
 A shard holds ``N`` samples: per-sample arrays with leading axis ``N`` (depth maps and metadata)
 and the scene geometry of every sample in ``geometry/`` (boxes of all samples back to back,
-addressed by ``box_offset`` / ``box_count``). Only HDF5 built-in filters are used, so any HDF5
-reader can open the files. No pickled objects anywhere.
+addressed by ``box_offset`` / ``box_count``). An imported building adds ``geometry/surface/``:
+one triangle mesh shared by every sample of the shard. Only HDF5 built-in filters are used, so
+any HDF5 reader can open the files. No pickled objects anywhere.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ShardError
-from .scene import KINDS, MATERIALS, Scene
+from .scene import KINDS, MATERIALS, Scene, SurfaceMesh
 
 #: Version of the on-disk layout (shards and manifest). Bump on any incompatible change.
 SCHEMA_VERSION = 1
@@ -39,6 +40,16 @@ SAMPLE_FIELDS = {
 
 #: Boxes per HDF5 chunk in ``geometry/``.
 GEOMETRY_CHUNK = 16384
+
+#: Datasets of ``geometry/surface/`` (an imported mesh): name -> (dtype, trailing shape).
+SURFACE_FIELDS = {
+    "vertices": (np.float32, (3,)),
+    "faces": (np.int32, (3,)),
+    "material": (np.uint8, ()),
+    "kind": (np.uint8, ()),
+    "solid": (np.int32, ()),
+    "sheet_thickness_m": (np.float32, ()),
+}
 
 TMP_SUFFIX = ".tmp"
 #: A temporary file: ``NAME.tmp`` or ``NAME.tmp-<pid>-<hex>`` (one per writer, so that a task a
@@ -141,10 +152,13 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
                     data = np.asarray(meta[name], dtype=dtype)
                 f.create_dataset(name, data=data.astype(dtype), fletcher32=True)
             g = f.create_group("geometry")
-            chunk = max(1, min(GEOMETRY_CHUNK, len(boxes)))
-            g.create_dataset("boxes", data=boxes, chunks=(chunk, 2, 3), fletcher32=True, **filters)
-            g.create_dataset("kind", data=kind, chunks=(chunk,), fletcher32=True, **filters)
-            g.create_dataset("material", data=material, chunks=(chunk,), fletcher32=True, **filters)
+            for name, data in (("boxes", boxes), ("kind", kind), ("material", material)):
+                _chunked(g, name, data, filters)
+            surface = _shared_surface(scenes)
+            if surface is not None:
+                gs = g.create_group("surface")
+                for name in SURFACE_FIELDS:
+                    _chunked(gs, name, getattr(surface, name), filters)
             for key, value in attrs.items():
                 f.attrs[key] = (
                     json.dumps(value, sort_keys=True) if isinstance(value, (dict, list)) else value
@@ -157,6 +171,39 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+def _chunked(group, name, data, filters) -> None:
+    """A checksummed dataset chunked along its first axis (an empty one stays resizable, as
+    HDF5 cannot chunk a zero-length extent otherwise)."""
+    rows = max(1, min(GEOMETRY_CHUNK, len(data)))
+    extra = {"maxshape": (None,) + data.shape[1:]} if len(data) == 0 else {}
+    group.create_dataset(name, data=data, chunks=(rows,) + data.shape[1:], fletcher32=True,
+                         **filters, **extra)  # fmt: skip
+
+
+def _shared_surface(scenes) -> SurfaceMesh | None:
+    surfaces = {id(s.surface): s.surface for s in scenes}
+    if len(surfaces) > 1:
+        raise ValueError("all scenes of a shard must share one surface mesh (or none)")
+    return next(iter(surfaces.values()), None)
+
+
+def read_surface(f, where) -> SurfaceMesh | None:
+    """The ``geometry/surface`` mesh of an open shard, validated; None if it has none."""
+    g = f.get("geometry/surface")
+    if g is None:
+        return None
+    arrays = {}
+    for name, (dtype, tail) in SURFACE_FIELDS.items():
+        ds = g.get(name)
+        if ds is None or ds.dtype != dtype or ds.shape[1:] != tail:
+            raise ShardError(f"{where}: geometry/surface/{name} is missing or malformed")
+        arrays[name] = ds[...]
+    try:
+        return SurfaceMesh(**arrays)
+    except ValueError as err:
+        raise ShardError(f"{where}: invalid geometry/surface ({err})") from err
 
 
 #: Attributes read from shards larger than this are refused.
@@ -193,6 +240,7 @@ def read_scenes(path, samples=None) -> list[Scene]:
             boxes = f["geometry/boxes"][...]
             kind = f["geometry/kind"][...]
             material = f["geometry/material"][...]
+            surface = read_surface(f, path)
     except (OSError, KeyError, ValueError, RuntimeError) as err:
         raise ShardError(f"{path}: cannot read scene geometry ({err})") from err
     m = len(boxes)
@@ -216,7 +264,7 @@ def read_scenes(path, samples=None) -> list[Scene]:
     try:
         return [
             Scene(boxes[off[i] : off[i] + cnt[i]], kind[off[i] : off[i] + cnt[i]],
-                  material[off[i] : off[i] + cnt[i]], tuple(float(v) for v in room))
+                  material[off[i] : off[i] + cnt[i]], tuple(float(v) for v in room), surface)
             for i in idx
         ]  # fmt: skip
     except (ValueError, TypeError, IndexError) as err:

@@ -14,7 +14,7 @@ import numpy as np
 from .errors import ShardError
 from .labelconfig import LABEL_KINDS, LABEL_NAME
 from .manifest import JOURNAL, read_manifest
-from .storage import MAX_ATTR_BYTES, SAMPLE_FIELDS, TMP_NAME, sha256_file
+from .storage import MAX_ATTR_BYTES, SAMPLE_FIELDS, TMP_NAME, read_surface, sha256_file
 
 
 def _read_all(ds) -> None:
@@ -71,6 +71,11 @@ def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype) -
             problems.append(
                 f"{where}: geometry/{label} is {ds.dtype} {ds.shape}, expected uint8 ({m},)"
             )
+    if "surface" in g:
+        try:
+            read_surface(f, where)
+        except ShardError as err:
+            problems.append(str(err))
     if not problems and "box_offset" in f and "box_count" in f:
         off, cnt = f["box_offset"][...], f["box_count"][...]
         if (off < 0).any() or (cnt < 0).any() or (off + cnt > m).any():

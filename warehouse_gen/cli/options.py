@@ -10,7 +10,7 @@ import click
 from labels.errors import LabelConfigError, LabelInputError
 from labels.materials import MaterialError
 from warehouse_gen.configbase import ConfigError
-from warehouse_gen.errors import DatasetExistsError, WhgenError
+from warehouse_gen.errors import DatasetExistsError, MeshImportError, WhgenError
 
 #: Exit code of bad input (configs, overrides, options): the same as click's usage errors.
 EXIT_BAD_INPUT = 2
@@ -109,6 +109,8 @@ def translate_errors(f):
         try:
             return f(*args, **kwargs)
         except ConfigError as err:
+            raise BadInput(str(err)) from None
+        except MeshImportError as err:
             raise BadInput(str(err)) from None
         except DatasetExistsError as err:
             raise click.ClickException(str(err)) from None

@@ -1,0 +1,302 @@
+"""Tiers 2 and 4: importing a user's own mesh (tiny analytic "scans" written at test time),
+then labelling it and reading it back through the loader; every refusal with its message.
+
+Tolerances: heights in the depth map within DEPTH_TOL_M (float16 storage of height / 6 m);
+an exported-then-imported procedural scene reproduces the original depth on at least
+ROUNDTRIP_AGREEMENT of the cells (the rest straddle a box edge on the shifted grid).
+"""
+
+from __future__ import annotations
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+import trimesh
+from click.testing import CliRunner
+
+from warehouse_gen.cli import main
+from warehouse_gen.errors import MeshImportError
+from warehouse_gen.importrun import import_mesh
+from warehouse_gen.labelscene import label_scene
+from warehouse_gen.loader import WhgenDataset
+from warehouse_gen.meshimport import ImportConfig, MaterialEntry, find_solids
+from warehouse_gen.scene import KINDS, MATERIAL_NAMES, MATERIALS
+from warehouse_gen.storage import read_scenes
+
+DEPTH_TOL_M = 6.0 / 1024
+ROUNDTRIP_AGREEMENT = 0.95
+SX, SY, H = 20.0, 16.0, 6.0
+RACKS_X = (12.0, 15.0)  # two closed metal racks, 1.2 m deep, 4 m tall, y in [3, 13]
+
+
+def quad(p0, p1, p2, p3):
+    return [p0, p1, p2, p3], [[0, 1, 2], [0, 2, 3]]
+
+
+def scan_mesh(ceiling=True, scale=1.0, closed_shell=False):
+    """A 20 x 16 x 6 m room as a scanner gives it: floor, walls and ceiling are single sheets
+    (ids 0, concrete), a 4 cm wood partition sheet (id 2), two closed metal racks (id 1)."""
+    vs, fs, ms = [], [], []
+
+    def add(v, f, mid):
+        fs.extend([[a + len(vs) for a in t] for t in f])
+        vs.extend(v)
+        ms.extend([mid] * len(f))
+
+    if closed_shell:  # one watertight box around the room (normals inward, as scans often are)
+        b = trimesh.creation.box(bounds=[[0, 0, 0], [SX, SY, H]])
+        add(b.vertices.tolist(), np.asarray(b.faces)[:, ::-1].tolist(), 0)
+    else:
+        add(*quad((0, 0, 0), (SX, 0, 0), (SX, SY, 0), (0, SY, 0)), 0)
+        if ceiling:
+            add(*quad((0, 0, H), (0, SY, H), (SX, SY, H), (SX, 0, H)), 0)
+        add(*quad((0, 0, 0), (0, 0, H), (SX, 0, H), (SX, 0, 0)), 0)
+        add(*quad((0, SY, 0), (SX, SY, 0), (SX, SY, H), (0, SY, H)), 0)
+        add(*quad((0, 0, 0), (0, SY, 0), (0, SY, H), (0, 0, H)), 0)
+        add(*quad((SX, 0, 0), (SX, 0, H), (SX, SY, H), (SX, SY, 0)), 0)
+    add(*quad((8, 2, 0), (8, 2, 3), (8, 14, 3), (8, 14, 0)), 2)
+    for x0 in RACKS_X:
+        b = trimesh.creation.box(bounds=[[x0, 3, 0.001], [x0 + 1.2, 13, 4.0]])
+        add(b.vertices.tolist(), b.faces.tolist(), 1)
+    return np.asarray(vs, float) * scale, np.asarray(fs), np.asarray(ms, np.int32)
+
+
+def write_ply(path, v, f, ids=None):
+    m = trimesh.Trimesh(v, f, process=False)
+    if ids is not None:
+        m.face_attributes["material_id"] = ids
+    path.write_bytes(trimesh.exchange.ply.export_ply(m, encoding="binary", include_attributes=True))
+    return path
+
+
+MAPPING = {"0": MaterialEntry("concrete"), "1": MaterialEntry("metal"),
+           "2": MaterialEntry("wood", 0.04)}  # fmt: skip
+
+
+@pytest.fixture
+def scan_ply(tmp_path):
+    return write_ply(tmp_path / "scan.ply", *scan_mesh())
+
+
+def heights(out):
+    with h5py.File(out / "train-00000-of-00001.h5", "r") as f:
+        return f["depth"][0].astype(np.float64) * json.loads(f.attrs["room_size_m"])[2]
+
+
+def test_scan_becomes_a_dataset_whose_depth_hides_the_ceiling(scan_ply, tmp_path):
+    out = tmp_path / "ds"
+    manifest, report = import_mesh(scan_ply, out, ImportConfig(materials=MAPPING, resolution=40))
+    assert manifest["room_size_m"] == [SX, SY, H] and manifest["n_samples"] == 1
+    assert (manifest["grid"]["nx"], manifest["grid"]["ny"]) == (40, 32)
+    assert report.solids == 2 and report.placement.floor_found and report.placement.ceiling_found
+    assert report.kinds["ceiling"] == 2 and report.kinds["floor"] == 2 and report.kinds["wall"] == 8
+    h = heights(out)
+    x = (np.arange(40) + 0.5) * 0.5
+    y = (np.arange(32) + 0.5) * 0.5
+    xx, yy = np.meshgrid(x, y)
+    rack = np.zeros_like(xx, bool)
+    for x0 in RACKS_X:
+        rack |= (xx > x0) & (xx < x0 + 1.2) & (yy > 3) & (yy < 13)
+    wall = (np.abs(xx - 8) < 0.3) & (yy > 2) & (yy < 14)
+    free = ~rack & ~wall
+    np.testing.assert_allclose(h[rack], 4.0, atol=DEPTH_TOL_M)
+    np.testing.assert_allclose(h[free], 0.0, atol=DEPTH_TOL_M)  # the ceiling is not drawn
+    scene = read_scenes(out / "train-00000-of-00001.h5")[0]
+    assert scene.surface is not None and len(scene) == 0
+    assert set(np.unique(scene.surface.material)) == {
+        MATERIALS[m] for m in ("concrete", "metal", "wood")
+    }
+    wood = scene.surface.material == MATERIALS["wood"]
+    assert np.allclose(scene.surface.sheet_thickness_m[wood], 0.04)
+    ls = label_scene(scene)
+    assert len(ls.planes) == 6 and ls.overhead.sum() == 2  # the labels still see the ceiling
+    assert ls.inside_solid([[12.6, 8, 1.0]])[0] and not ls.inside_solid([[5, 8, 1.0]])[0]
+
+
+def test_import_label_verify_and_load_through_the_cli(scan_ply, tmp_path):
+    mats = tmp_path / "materials.yaml"
+    mats.write_text('"0": concrete\n"1": metal\n"2": {material: wood, thickness_m: 0.04}\n')
+    out = tmp_path / "ds"
+    runner = CliRunner()
+    r = runner.invoke(main, ["import", str(scan_ply), "--out", str(out), "--materials", str(mats),
+                             "--resolution", "32"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "2 closed solids" in r.output and "material key '2': 2 triangles -> wood" in r.output
+    r = runner.invoke(main, ["label", str(out), "--tx", "4,8,3"])
+    assert r.exit_code == 0, r.output
+    assert runner.invoke(main, ["verify", str(out)]).exit_code == 0
+    info = runner.invoke(main, ["info", str(out)]).output
+    assert "imported     scan.ply (ply" in info
+    with pytest.raises(ValueError, match="window=0 for single frames"):
+        WhgenDataset(out, task="stage2", label="radio")  # default window 4
+    ds = WhgenDataset(out, task="stage2", label="radio", window=0)
+    item = ds[0]
+    assert item["depth"].shape == (26, 32) and item["target"].shape == (26, 32)
+    with h5py.File(out / "labels/radio/train-00000-of-00001.h5", "r") as f:
+        rss, valid = f["rss_dbm"][0], f["valid"][0].astype(bool)
+    cell = SX / 32
+    row = int(8 / cell)
+    col = lambda x: int(x / cell)  # noqa: E731
+    assert not valid[row, col(12.6)] and valid[row, col(5)]  # inside a rack: invalid
+    # behind the 4 cm wood partition: a little weaker than in front of it, far stronger than
+    # behind the metal racks
+    assert rss[row, col(7.5)] - rss[row, col(9.0)] < 6.0
+    assert rss[row, col(9.0)] > rss[row, col(16.8)] + 15.0
+
+
+def test_same_file_same_bytes_and_refusals_leave_data_untouched(scan_ply, tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    cfg = ImportConfig(materials=MAPPING, resolution=24)
+    import_mesh(scan_ply, a, cfg)
+    import_mesh(scan_ply, b, cfg)
+    assert (a / "train-00000-of-00001.h5").read_bytes() == (
+        b / "train-00000-of-00001.h5"
+    ).read_bytes()
+    before = (a / "manifest.json").read_bytes()
+    with pytest.raises(Exception, match="different whgen dataset"):
+        import_mesh(scan_ply, a, ImportConfig(resolution=16))
+    assert (a / "manifest.json").read_bytes() == before
+    import_mesh(scan_ply, a, ImportConfig(resolution=16), overwrite=True)
+    assert json.loads((a / "manifest.json").read_text())["grid"]["nx"] == 16
+
+
+def test_millimetre_scan_needs_scale_and_y_up_glb_matches_z_up(tmp_path):
+    v, f, ids = scan_mesh(scale=1000.0)
+    mm = write_ply(tmp_path / "mm.ply", v, f, ids)
+    runner = CliRunner()
+    r = runner.invoke(main, ["import", str(mm), "--out", str(tmp_path / "x")])
+    assert r.exit_code == 2 and "too large for a building" in r.output and "--scale" in r.output
+    assert not (tmp_path / "x").exists()  # nothing written
+    ok = runner.invoke(main, ["import", str(mm), "--out", str(tmp_path / "mm"), "--scale", "0.001",
+                              "--resolution", "40"])  # fmt: skip
+    assert ok.exit_code == 0, ok.output
+    # the same room as a y-up glTF with one material per group
+    v1, f1, ids1 = scan_mesh()
+    yup = v1[:, [0, 2, 1]] * [1, 1, -1]  # (x, y, z) -> (x, z, -y): glTF's +y up
+    scene = trimesh.Scene()
+    for mid, name in ((0, "concrete"), (1, "metal"), (2, "wood")):
+        sub = trimesh.Trimesh(yup, f1[ids1 == mid], process=False)
+        sub.remove_unreferenced_vertices()
+        sub.visual = trimesh.visual.TextureVisuals(
+            material=trimesh.visual.material.PBRMaterial(name=name)
+        )
+        scene.add_geometry(sub, geom_name=name)
+    glb = tmp_path / "scan.glb"
+    glb.write_bytes(scene.export(file_type="glb"))
+    r = runner.invoke(main, ["import", str(glb), "--out", str(tmp_path / "glb"), "--up", "y",
+                             "--resolution", "40"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "material key 'metal': 24 triangles -> metal (by name)" in r.output
+    np.testing.assert_allclose(
+        heights(tmp_path / "glb"), heights(tmp_path / "mm"), atol=DEPTH_TOL_M
+    )
+
+
+def test_obj_groups_map_by_name_with_a_default(tmp_path):
+    v, f, ids = scan_mesh()
+    names = {0: "shell", 1: "steel", 2: "panel"}
+    lines = ["mtllib scan.mtl"] + [f"v {x} {y} {z}" for x, y, z in v]
+    for mid, name in names.items():
+        lines.append(f"usemtl {name}")
+        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in f[ids == mid]]
+    (tmp_path / "scan.obj").write_text("\n".join(lines) + "\n")
+    (tmp_path / "scan.mtl").write_text(
+        "".join(f"newmtl {n}\nKd 0.5 0.5 0.5\n" for n in names.values())
+    )
+    cfg = ImportConfig(materials={"steel": MaterialEntry("metal")}, default_material="plasterboard",
+                       resolution=20)  # fmt: skip
+    _, report = import_mesh(tmp_path / "scan.obj", tmp_path / "ds", cfg)
+    assert report.materials["steel"] == (24, "metal")
+    assert report.materials["panel"] == (2, "plasterboard (default)")
+    assert report.solids == 2
+
+
+def test_a_watertight_room_shell_is_walls_not_an_obstacle(tmp_path):
+    path = write_ply(tmp_path / "shell.ply", *scan_mesh(closed_shell=True))
+    manifest, report = import_mesh(
+        path, tmp_path / "ds", ImportConfig(materials=MAPPING, resolution=20)
+    )
+    assert report.solids == 2  # the racks; the shell is sheets
+    scene = read_scenes(tmp_path / "ds" / "train-00000-of-00001.h5")[0]
+    assert not label_scene(scene).inside_solid([[5.0, 8.0, 1.5]])[0]
+    assert heights(tmp_path / "ds").max() == pytest.approx(4.0, abs=DEPTH_TOL_M)
+
+
+def test_ceiling_detection_and_the_ceiling_option(tmp_path):
+    open_top = write_ply(tmp_path / "open.ply", *scan_mesh(ceiling=False))
+    _, report = import_mesh(
+        open_top, tmp_path / "a", ImportConfig(materials=MAPPING, resolution=20)
+    )
+    assert not report.placement.ceiling_found and report.placement.size_m[2] == pytest.approx(H)
+    _, report = import_mesh(open_top, tmp_path / "b",
+                            ImportConfig(materials=MAPPING, resolution=20, ceiling_m=5.0))  # fmt: skip
+    assert report.placement.ceiling_found and report.placement.size_m[2] == pytest.approx(5.0)
+    assert report.kinds.get("ceiling", 0) == 0  # the walls reach 6 m but are not ceiling sheets
+    # the wall sheets' tops above 5 m are not drawn either: only racks remain in the depth map
+    assert heights(tmp_path / "b").max() == pytest.approx(4.0, abs=5.0 / 1024)
+
+
+def test_find_solids_rewinds_inside_out_boxes_and_keeps_touching_boxes_apart():
+    a = trimesh.creation.box(bounds=[[0, 0, 0], [1, 1, 1]])
+    b = trimesh.creation.box(bounds=[[1, 0, 0], [2, 1, 1]])  # shares the face x = 1 with a
+    v = np.concatenate([a.vertices, b.vertices])
+    f = np.concatenate([np.asarray(a.faces)[:, ::-1], np.asarray(b.faces) + 8])  # a inside out
+    faces, solid = find_solids(v, f)
+    assert sorted(np.unique(solid)) == [0, 1]
+    tri = v[faces]
+    signed = np.einsum("ij,ij->i", tri[:, 0], np.cross(tri[:, 1], tri[:, 2])) / 6
+    assert np.bincount(solid, weights=signed) == pytest.approx([1.0, 1.0])
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda p: p.with_suffix(".stl").write_text("solid x"), "unsupported mesh format"),
+        (lambda p: p.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 3\n"),
+         "cannot read as PLY"),
+        (lambda p: write_ply(p, np.zeros((3, 3)), np.zeros((0, 3), int)), "no triangles"),
+        (lambda p: write_ply(p, np.array([[0, 0, 0], [10, 0, 0], [0, np.nan, 3]]), np.array([[0, 1, 2]])),
+         "NaN or infinite"),
+        (lambda p: write_ply(p, *scan_mesh()[:2]) and None, "more than the limit of 10"),
+        (lambda p: write_ply(p, np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0.2]]), np.array([[0, 1, 2]])),
+         "spans only"),
+        (lambda p: write_ply(p, np.array([[0, 0, 0], [0, 10, 0], [10, 0, 0]]), np.array([[0, 1, 2]])),
+         "flat"),
+    ],
+)  # fmt: skip
+def test_bad_meshes_are_refused_with_one_message(tmp_path, make, message):
+    path = tmp_path / "bad.ply"
+    make(path)
+    target = path.with_suffix(".stl") if "unsupported" in message else path
+    r = CliRunner().invoke(main, ["import", str(target), "--out", str(tmp_path / "out"),
+                                  "--max-faces", "10"])  # fmt: skip
+    assert r.exit_code == 2, r.output
+    assert message in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ('{"0": "wod"}', "unknown material 'wod'"),
+        ('{"1": {"material": "wood", "thickness_m": -1}}', "thickness_m: must be in (0, 5]"),
+        ('{"1": 3}', "must be a material name"),
+        ("[1, 2]", "must be a mapping"),
+        ("{not json", "not valid JSON or YAML"),
+    ],
+)
+def test_bad_material_files_name_the_key(scan_ply, tmp_path, text, message):
+    mats = tmp_path / "m.json"
+    mats.write_text(text)
+    r = CliRunner().invoke(main, ["import", str(scan_ply), "--out", str(tmp_path / "o"),
+                                  "--materials", str(mats)])  # fmt: skip
+    assert r.exit_code == 2 and message in r.output, r.output
+    assert str(mats) in r.output and not (tmp_path / "o").exists()
+
+
+def test_mesh_import_error_is_a_whgen_error(tmp_path):
+    with pytest.raises(MeshImportError, match="no such file"):
+        import_mesh(tmp_path / "missing.ply", tmp_path / "o")
+    assert KINDS["scanned"] == 9 and MATERIAL_NAMES[10] == "ceiling_board"
