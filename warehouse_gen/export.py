@@ -1,0 +1,216 @@
+"""``whgen export``: one stored scene as a standard 3D file, grouped by material.
+
+Formats: ``glb`` (one mesh and one PBR material per whgen material), ``obj`` (+ ``.mtl``, one
+``usemtl`` group per material), ``ply`` (one mesh, face properties ``material_id`` and
+``kind_id`` with whgen's ids: ``whgen import`` reads it back), and ``mitsuba`` (a Mitsuba 3 XML
+scene with one PLY mesh per material and ITU radio materials, loadable by Sionna RT's
+``load_scene``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .errors import DatasetExistsError, WhgenError
+from .meshing import scene_kinds, scene_to_mesh
+from .scene import MATERIAL_NAMES, Scene
+
+FORMATS = ("glb", "obj", "ply", "mitsuba")
+
+#: Sionna RT's ``itu-radio-material`` types (ITU-R P.2040-3 Table 3); other whgen materials are
+#: exported as ``radio-material`` with their permittivity and conductivity at the frequency.
+SIONNA_ITU_TYPES = (
+    "concrete", "brick", "plasterboard", "wood", "glass", "ceiling_board", "chipboard",
+    "plywood", "marble", "metal",
+)  # fmt: skip
+
+#: Display colours (RGB in [0, 1]) of the materials in viewers.
+COLORS = {
+    "concrete": (0.62, 0.62, 0.60), "metal": (0.30, 0.42, 0.62), "cardboard": (0.76, 0.60, 0.38),
+    "wood": (0.55, 0.38, 0.22), "plasterboard": (0.90, 0.90, 0.86), "glass": (0.70, 0.85, 0.90),
+    "brick": (0.65, 0.30, 0.22), "chipboard": (0.72, 0.58, 0.40), "plywood": (0.78, 0.64, 0.44),
+    "human_body": (0.90, 0.55, 0.45), "ceiling_board": (0.85, 0.85, 0.80),
+    "marble": (0.92, 0.92, 0.92),
+}  # fmt: skip
+
+
+def read_sample_scene(directory, index: int) -> tuple[Scene, dict]:
+    """The stored :class:`Scene` of global sample ``index`` of a dataset, and its manifest."""
+    from .manifest import read_manifest
+    from .storage import read_scenes
+
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    n = int(manifest.get("n_samples", 0))
+    if not 0 <= index < n:
+        raise WhgenError(f"{directory}: sample index {index} out of range (dataset has {n})")
+    for rec in manifest["shards"]:
+        first = int(rec.get("first_sample", 0))
+        if first <= index < first + int(rec["samples"]):
+            return read_scenes(directory / rec["file"], [index - first])[0], manifest
+    raise WhgenError(f"{directory}: no shard holds sample {index}")
+
+
+def material_groups(scene: Scene):
+    """Yield ``(material name, vertices (nv, 3) float32, faces (nt, 3) int32)`` per material,
+    each with only its own vertices."""
+    mesh = scene_to_mesh(scene)
+    for mid in np.unique(mesh.material):
+        faces = mesh.faces[mesh.material == mid]
+        used, inverse = np.unique(faces, return_inverse=True)
+        yield (MATERIAL_NAMES[int(mid)], mesh.vertices[used],
+               inverse.reshape(-1, 3).astype(np.int32))  # fmt: skip
+
+
+def sheet_thickness_by_material(scene: Scene) -> dict[str, float]:
+    """Slab thickness per material for tools that model every surface as a thin slab."""
+    from labels.materials import DEFAULT_SHEET_THICKNESS_M
+
+    out = {name: DEFAULT_SHEET_THICKNESS_M[name] for name in MATERIAL_NAMES.values()}
+    surf = scene.surface
+    if surf is not None:
+        for mid in np.unique(surf.material):
+            sel = surf.material == mid
+            out[MATERIAL_NAMES[int(mid)]] = float(np.median(surf.sheet_thickness_m[sel]))
+    return out
+
+
+def _check_target(path: Path, overwrite: bool) -> None:
+    if path.exists() and not overwrite:
+        raise DatasetExistsError(f"{path}: exists; pass --overwrite to replace it")
+    if not path.parent.is_dir():
+        raise WhgenError(f"{path.parent}: no such directory")
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _glb(scene: Scene) -> bytes:
+    import trimesh
+
+    out = trimesh.Scene()
+    for name, v, f in material_groups(scene):
+        mesh = trimesh.Trimesh(v, f, process=False)
+        rgba = [*COLORS.get(name, (0.7, 0.7, 0.7)), 1.0]
+        mesh.visual = trimesh.visual.TextureVisuals(
+            material=trimesh.visual.material.PBRMaterial(name=name, baseColorFactor=rgba)
+        )
+        out.add_geometry(mesh, geom_name=name, node_name=name)
+    return out.export(file_type="glb")
+
+
+def _obj(scene: Scene, mtl_name: str) -> tuple[bytes, bytes]:
+    obj = ["# whgen scene: one group per material (whgen material names)", f"mtllib {mtl_name}"]
+    mtl = ["# whgen materials (display colours only)"]
+    base = 1
+    for name, v, f in material_groups(scene):
+        obj.append(f"o {name}")
+        obj.extend(f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v.astype(np.float64))
+        obj.append(f"usemtl {name}")
+        obj.extend(f"f {a} {b} {c}" for a, b, c in (f + base))
+        base += len(v)
+        r, g, b = COLORS.get(name, (0.7, 0.7, 0.7))
+        mtl.extend([f"newmtl {name}", f"Kd {r:.3f} {g:.3f} {b:.3f}", ""])
+    return ("\n".join(obj) + "\n").encode(), ("\n".join(mtl) + "\n").encode()
+
+
+def _ply(scene: Scene) -> bytes:
+    import trimesh
+
+    mesh = scene_to_mesh(scene)
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    tm.face_attributes["material_id"] = mesh.material.astype(np.int32)
+    tm.face_attributes["kind_id"] = scene_kinds(scene).astype(np.int32)
+    return trimesh.exchange.ply.export_ply(tm, encoding="binary", include_attributes=True)
+
+
+def _plain_ply(v, f) -> bytes:
+    import trimesh
+
+    tm = trimesh.Trimesh(v, f, process=False)
+    return trimesh.exchange.ply.export_ply(tm, encoding="binary", include_attributes=False)
+
+
+def mitsuba_bsdf(name: str, thickness_m: float, frequency_hz: float) -> str:
+    """The Mitsuba XML ``<bsdf>`` of a whgen material for Sionna RT."""
+    if name in SIONNA_ITU_TYPES:
+        body = (f'    <string name="type" value="{name}"/>\n'
+                f'    <float name="thickness" value="{thickness_m:g}"/>\n')  # fmt: skip
+        kind = "itu-radio-material"
+    else:
+        from labels.materials import get_material
+
+        mat = get_material(name)
+        eps = mat.relative_permittivity(frequency_hz).real
+        body = (f'    <float name="relative_permittivity" value="{eps:g}"/>\n'
+                f'    <float name="conductivity" value="{mat.conductivity(frequency_hz):g}"/>\n'
+                f'    <float name="thickness" value="{thickness_m:g}"/>\n')  # fmt: skip
+        kind = "radio-material"
+    return f'  <bsdf type="{kind}" id={quoteattr("mat-" + name)}>\n{body}  </bsdf>\n'
+
+
+def _mitsuba(scene: Scene, xml_path: Path, frequency_hz: float, overwrite: bool) -> list[Path]:
+    mesh_dir = xml_path.parent / "meshes"
+    mesh_dir.mkdir(exist_ok=True)
+    thickness = sheet_thickness_by_material(scene)
+    bsdfs, shapes, written = [], [], []
+    for name, v, f in material_groups(scene):
+        ply = mesh_dir / f"{xml_path.stem}-{name}.ply"
+        _check_target(ply, overwrite)
+        _write_atomic(ply, _plain_ply(v, f))
+        written.append(ply)
+        bsdfs.append(mitsuba_bsdf(name, thickness[name], frequency_hz))
+        rel = f"meshes/{ply.name}"
+        shapes.append(
+            f'  <shape type="ply" id={quoteattr("mesh-" + name + "-surfaces")}>\n'
+            f'    <string name="filename" value={quoteattr(rel)}/>\n'
+            f'    <ref id={quoteattr("mat-" + name)} name="bsdf"/>\n'
+            "  </shape>\n"
+        )
+    xml = ('<scene version="2.1.0">\n'
+           f"  <!-- whgen scene; radio materials for {frequency_hz:g} Hz where not ITU -->\n"
+           + "".join(bsdfs) + "".join(shapes) + "</scene>\n")  # fmt: skip
+    _write_atomic(xml_path, xml.encode())
+    return [xml_path, *written]
+
+
+def export_scene(
+    scene: Scene, path, format: str, *, frequency_hz: float = 3.5e9, overwrite: bool = False
+) -> list[Path]:
+    """Write ``scene`` to ``path`` in ``format``; returns the files written.
+
+    ``mitsuba`` writes ``path`` (the XML) and ``meshes/<stem>-<material>.ply`` beside it; ``obj``
+    writes ``path`` and ``<stem>.mtl``. Existing files are refused unless ``overwrite``.
+    """
+    if format not in FORMATS:
+        raise WhgenError(f"unknown export format {format!r} (choose from {', '.join(FORMATS)})")
+    path = Path(path)
+    _check_target(path, overwrite)
+    if format == "glb":
+        _write_atomic(path, _glb(scene))
+        return [path]
+    if format == "ply":
+        _write_atomic(path, _ply(scene))
+        return [path]
+    if format == "obj":
+        mtl = path.with_suffix(".mtl")
+        _check_target(mtl, overwrite)
+        obj_bytes, mtl_bytes = _obj(scene, mtl.name)
+        _write_atomic(mtl, mtl_bytes)
+        _write_atomic(path, obj_bytes)
+        return [path, mtl]
+    return _mitsuba(scene, path, frequency_hz, overwrite)
