@@ -8,14 +8,21 @@ import click
 
 from warehouse_gen.info import dataset_info, format_info
 
-from .options import json_option, translate_errors
+from .options import json_option, overwrite_option, translate_errors
 
 
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
 @json_option
+@click.option("--plots", "plots_path", type=click.Path(dir_okay=False), default=None,
+              help="Also write a PNG of label histograms and radio path loss vs distance.")  # fmt: skip
+@overwrite_option
 @translate_errors
-def info(directory, as_json):
+def info(directory, as_json, plots_path, overwrite):
     """Print what the dataset in DIRECTORY holds (samples, shards, resolution, seed, size)."""
     summary = dataset_info(directory)
     click.echo(json.dumps(summary, indent=1) if as_json else format_info(summary))
+    if plots_path:
+        from warehouse_gen.plot import dataset_plots
+
+        click.echo(f"wrote {dataset_plots(directory, plots_path, overwrite=overwrite)}", err=True)

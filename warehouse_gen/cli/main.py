@@ -6,9 +6,12 @@ import click
 
 from warehouse_gen import __version__
 
+from .export_cmd import export
+from .import_cmd import import_
 from .info_cmd import info
 from .label_cmd import label
 from .presets_cmd import presets
+from .preview_cmd import preview
 from .scenes_cmd import scenes
 from .train_cmd import evaluate, train
 from .verify_cmd import verify
@@ -25,5 +28,8 @@ main.add_command(presets)
 main.add_command(info)
 main.add_command(label)
 main.add_command(verify)
+main.add_command(import_)
+main.add_command(export)
+main.add_command(preview)
 main.add_command(train)
 main.add_command(evaluate)

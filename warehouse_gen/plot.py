@@ -1,0 +1,272 @@
+"""Pictures of a dataset (the one module that uses matplotlib, imported lazily; extra ``[viz]``).
+
+- :func:`preview_sample`: depth and every label map of one sample side by side, in physical
+  units, with transmitters, lights and heat sources marked and the evaluation areas outlined.
+- :func:`preview_sequence`: a strip of frames of one sequence over time (depth on top, each
+  label set below), like the paper's "Evolution of depth maps" figure.
+- :func:`dataset_plots`: histograms of every label over the dataset and the radio path loss
+  against distance from the transmitter, with the free-space (Friis) line.
+
+Maps are drawn with ``origin="lower"`` over their grid's extent in metres (row 0 at y_min, the
+dataset card's convention). Invalid cells (inside obstacles, outside the room) are grey.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import DatasetExistsError, WhgenError
+
+#: What each label kind shows: (field, colour-bar title, colour map).
+SHOWN = {
+    "radio": ("rss_dbm", "received power [dBm]", "viridis"),
+    "light": ("illuminance_lux", "illuminance [lx]", "magma"),
+    "heat": ("temperature_c", "temperature [°C]", "inferno"),
+}
+INVALID_COLOR = "#bdbdbd"
+#: Samples read (evenly spaced) for the dataset histograms at most.
+MAX_STAT_SAMPLES = 400
+
+
+def _figure(width_in, height_in):
+    try:
+        from matplotlib.figure import Figure  # noqa: TID251 (the plotting module)
+    except ImportError:
+        raise WhgenError(
+            "pictures need matplotlib: pip install 'whgen[viz]' (or matplotlib)"
+        ) from None
+    return Figure(figsize=(width_in, height_in), dpi=100, layout="constrained")
+
+
+class _Dataset:
+    """Reads depth and label maps of a dataset by global sample index (h5py, manifest)."""
+
+    def __init__(self, directory):
+        from .manifest import read_manifest
+
+        self.root = Path(directory)
+        self.m = read_manifest(self.root)
+        g = self.m["grid"]
+        self.extent = (g["x_min_m"], g["x_min_m"] + g["nx"] * g["cell_size_m"],
+                       g["y_min_m"], g["y_min_m"] + g["ny"] * g["cell_size_m"])  # fmt: skip
+        self.height_m = float(self.m["room_size_m"][2])
+        self.n = int(self.m["n_samples"])
+        self.labels = self.m.get("labels", {})
+
+    def _locate(self, index):
+        if not 0 <= index < self.n:
+            raise WhgenError(f"{self.root}: sample index {index} out of range (has {self.n})")
+        for rec in self.m["shards"]:
+            first = int(rec.get("first_sample", 0))
+            if first <= index < first + int(rec["samples"]):
+                return rec, index - first
+        raise WhgenError(f"{self.root}: no shard holds sample {index}")
+
+    def _read(self, rel, names, local):
+        import h5py
+
+        path = self.root / rel
+        try:
+            with h5py.File(path, "r") as f:
+                return [f[k][local] for k in names]
+        except (OSError, KeyError, RuntimeError) as err:
+            raise WhgenError(f"{path}: cannot read {', '.join(names)} ({err})") from None
+
+    def depth_m(self, index):
+        rec, local = self._locate(index)
+        (d,) = self._read(rec["file"], ["depth"], local)
+        return d.astype(np.float64) * self.height_m
+
+    def time_s(self, index):
+        rec, local = self._locate(index)
+        return float(self._read(rec["file"], ["time_s"], local)[0])
+
+    def label(self, name, index, fields=None):
+        """``{field: map}`` of label set ``name``, with invalid cells NaN."""
+        entry = self.labels[name]
+        field = SHOWN[entry["kind"]][0]
+        fields = fields or [field]
+        rec, local = self._locate(index)
+        by_scene = {r["scene_file"]: r for r in entry["shards"]}
+        arrays = self._read(by_scene[rec["file"]]["file"], [*fields, "valid"], local)
+        valid = arrays[-1].astype(bool)
+        return {k: np.where(valid, a.astype(np.float64), np.nan) for k, a in zip(fields, arrays)}
+
+    def markers(self, name):
+        entry = self.labels[name]
+        pts = {"radio": "transmitters", "light": "lights", "heat": "sources"}[entry["kind"]]
+        return [tuple(p["position_m"][:2]) for p in entry.get(pts, [])]
+
+
+def _check_out(out, overwrite):
+    out = Path(out)
+    if out.exists() and not overwrite:
+        raise DatasetExistsError(f"{out}: exists; pass --overwrite to replace it")
+    if out.suffix.lower() != ".png":
+        raise WhgenError(f"{out}: pictures are written as .png")
+    return out
+
+
+def _map(fig, ax, data, ds: _Dataset, title, unit, cmap, vmin=None, vmax=None, bar=True):
+    import matplotlib as mpl  # noqa: TID251
+
+    cm = mpl.colormaps[cmap].with_extremes(bad=INVALID_COLOR)
+    im = ax.imshow(np.ma.masked_invalid(data), origin="lower", extent=ds.extent, cmap=cm,
+                   vmin=vmin, vmax=vmax, interpolation="nearest")  # fmt: skip
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("x [m]", fontsize=8)
+    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=7)
+    if bar:
+        cb = fig.colorbar(im, ax=ax, shrink=0.85)
+        cb.set_label(unit, fontsize=8)
+        cb.ax.tick_params(labelsize=7)
+    return im
+
+
+def _decorate(ax, ds: _Dataset, name=None):
+    from matplotlib.patches import Rectangle  # noqa: TID251
+
+    for area, (x0, y0, x1, y1) in ds.m.get("areas_m", {}).items():
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="white", lw=1.0, ls="--"))
+        ax.text(x0 + 0.5, y1 - 0.5, area.replace("area", "A"), color="white", fontsize=7,
+                va="top", ha="left")  # fmt: skip
+    if name is not None:
+        kind = ds.labels[name]["kind"]
+        style = {
+            "radio": ("*", "red", 120),
+            "light": ("o", "yellow", 40),
+            "heat": ("^", "cyan", 45),
+        }
+        marker, color, size = style[kind]
+        pts = ds.markers(name)
+        if pts:
+            x, y = zip(*pts)
+            ax.scatter(x, y, marker=marker, c=color, s=size, edgecolors="black", linewidths=0.6,
+                       zorder=5)  # fmt: skip
+    ax.set_xlim(ds.extent[0], ds.extent[1])
+    ax.set_ylim(ds.extent[2], ds.extent[3])
+
+
+def preview_sample(directory, index: int, out, *, overwrite: bool = False) -> Path:
+    """PNG of sample ``index``: depth (height in metres) and each label set's map."""
+    ds = _Dataset(directory)
+    out = _check_out(out, overwrite)
+    names = list(ds.labels)
+    fig = _figure(4.2 * (1 + len(names)), 3.8)
+    axes = fig.subplots(1, 1 + len(names), squeeze=False)[0]
+    _map(fig, axes[0], ds.depth_m(index), ds, f"depth (height), sample {index}", "height [m]",
+         "Blues", 0.0, ds.height_m)  # fmt: skip
+    _decorate(axes[0], ds)
+    for ax, name in zip(axes[1:], names):
+        kind = ds.labels[name]["kind"]
+        field, unit, cmap = SHOWN[kind]
+        data = ds.label(name, index)[field]
+        _map(fig, ax, data, ds, f"{name} ({kind}): {field}", unit, cmap)
+        _decorate(ax, ds, name)
+    fig.suptitle(f"{ds.root.name}: sample {index} (grey: invalid cells)", fontsize=10)
+    fig.savefig(out)
+    return out
+
+
+def preview_sequence(
+    directory, sequence: int, out, *, frames: int = 6, overwrite: bool = False
+) -> Path:
+    """PNG strip of ``frames`` evenly spaced frames of ``sequence``: depth on top, each label
+    set below (shared colour scale per row)."""
+    ds = _Dataset(directory)
+    out = _check_out(out, overwrite)
+    per = int(ds.m["frames_per_sequence"])
+    n_seq = ds.n // per
+    if not 0 <= sequence < n_seq:
+        raise WhgenError(f"{ds.root}: sequence {sequence} out of range (has {n_seq})")
+    if frames < 1:
+        raise WhgenError(f"frames must be >= 1, got {frames}")
+    picks = np.unique(np.linspace(0, per - 1, min(frames, per)).round().astype(int))
+    idx = [sequence * per + int(k) for k in picks]
+    names = list(ds.labels)
+    rows = [("depth", None)] + [(n, SHOWN[ds.labels[n]["kind"]]) for n in names]
+    fig = _figure(2.6 * len(idx) + 1.0, 2.5 * len(rows))
+    axes = fig.subplots(len(rows), len(idx), squeeze=False)
+    for r, (name, shown) in enumerate(rows):
+        maps = [ds.depth_m(i) if shown is None else ds.label(name, i)[shown[0]] for i in idx]
+        finite = np.concatenate([m[np.isfinite(m)] for m in maps] or [np.zeros(1)])
+        vmin, vmax = (0.0, ds.height_m) if shown is None else (finite.min(), finite.max())
+        for c, (i, data) in enumerate(zip(idx, maps)):
+            title = f"t = {ds.time_s(i):.0f} s" if r == 0 else ""
+            unit = "height [m]" if shown is None else shown[1]
+            cmap = "Blues" if shown is None else shown[2]
+            im = _map(fig, axes[r, c], data, ds, title, unit, cmap, vmin, vmax, bar=False)
+            _decorate(axes[r, c], ds, None if shown is None else name)
+            if c:
+                axes[r, c].set_ylabel("")
+        cb = fig.colorbar(im, ax=list(axes[r]), shrink=0.9)
+        cb.set_label(("depth: " if shown is None else f"{name}: ") + unit, fontsize=8)
+    fig.suptitle(f"{ds.root.name}: sequence {sequence}, frames {picks.tolist()} of {per}",
+                 fontsize=10)  # fmt: skip
+    fig.savefig(out)
+    return out
+
+
+def _stat_indices(n):
+    return np.unique(np.linspace(0, n - 1, min(n, MAX_STAT_SAMPLES)).round().astype(int))
+
+
+def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
+    """PNG of per-label histograms over the dataset (valid cells of up to
+    :data:`MAX_STAT_SAMPLES` evenly spaced samples) and, for each radio set, path loss against
+    distance from its first transmitter beside the free-space line."""
+    from labels.electromagnetics import free_space_path_gain
+
+    ds = _Dataset(directory)
+    out = _check_out(out, overwrite)
+    names = list(ds.labels)
+    radio = [n for n in names if ds.labels[n]["kind"] == "radio"]
+    panels = 1 + len(names) + len(radio)
+    fig = _figure(4.0 * min(panels, 3), 3.3 * -(-panels // 3))
+    axes = fig.subplots(-(-panels // 3), min(panels, 3), squeeze=False).ravel()
+    for ax in axes[panels:]:
+        ax.set_axis_off()
+    idx = _stat_indices(ds.n)
+    depth = np.concatenate([ds.depth_m(int(i)).ravel() for i in idx])
+    axes[0].hist(depth, bins=60, color="#4c72b0", log=True)
+    axes[0].set(title="depth (height) over the dataset", xlabel="height [m]", ylabel="cells")
+    k = 1
+    for name in names:
+        field, unit, _ = SHOWN[ds.labels[name]["kind"]]
+        values = np.concatenate([ds.label(name, int(i))[field].ravel() for i in idx])
+        values = values[np.isfinite(values)]
+        axes[k].hist(values, bins=60, color="#dd8452")
+        axes[k].set(title=f"{name}: {field}", xlabel=unit, ylabel="cells")
+        k += 1
+    g = ds.m["grid"]
+    xc = g["x_min_m"] + (np.arange(g["nx"]) + 0.5) * g["cell_size_m"]
+    yc = g["y_min_m"] + (np.arange(g["ny"]) + 0.5) * g["cell_size_m"]
+    xx, yy = np.meshgrid(xc, yc)
+    for name in radio:
+        entry = ds.labels[name]
+        tx = np.asarray(entry["transmitters"][0]["position_m"], dtype=np.float64)
+        rx_h = float(entry["label_config"]["rx_height_m"])
+        f_hz = float(entry["label_config"]["frequency_hz"])
+        dist = np.sqrt((xx - tx[0]) ** 2 + (yy - tx[1]) ** 2 + (rx_h - tx[2]) ** 2)
+        d_all, pl_all = [], []
+        for i in idx:
+            pl = -ds.label(name, int(i), ["path_gain_db"])["path_gain_db"]
+            ok = np.isfinite(pl)
+            d_all.append(dist[ok])
+            pl_all.append(pl[ok])
+        d_all, pl_all = np.concatenate(d_all), np.concatenate(pl_all)
+        ax = axes[k]
+        ax.hexbin(d_all, pl_all, gridsize=50, bins="log", cmap="Blues", mincnt=1)
+        line_d = np.linspace(max(0.5, d_all.min(initial=1.0)), d_all.max(initial=2.0), 100)
+        ax.plot(line_d, -10 * np.log10(free_space_path_gain(line_d, f_hz)), "r-", lw=1.2,
+                label="free space (Friis)")  # fmt: skip
+        ax.set(title=f"{name}: path loss vs distance", xlabel="distance to tx [m]",
+               ylabel="path loss [dB]")  # fmt: skip
+        ax.legend(fontsize=7, loc="lower right")
+        k += 1
+    fig.suptitle(f"{ds.root.name}: {len(idx)} of {ds.n} samples", fontsize=10)
+    fig.savefig(out)
+    return out
