@@ -99,10 +99,13 @@ def test_scan_becomes_a_dataset_whose_depth_hides_the_ceiling(scan_ply, tmp_path
     rack = np.zeros_like(xx, bool)
     for x0 in RACKS_X:
         rack |= (xx > x0) & (xx < x0 + 1.2) & (yy > 3) & (yy < 13)
-    wall = (np.abs(xx - 8) < 0.3) & (yy > 2) & (yy < 14)
+    wall = (np.abs(xx - 8) < 0.5) & (yy > 1.5) & (yy < 14.5)  # cells the partition touches
     free = ~rack & ~wall
     np.testing.assert_allclose(h[rack], 4.0, atol=DEPTH_TOL_M)
     np.testing.assert_allclose(h[free], 0.0, atol=DEPTH_TOL_M)  # the ceiling is not drawn
+    # the partition sheet has no thickness: drawn at its 3 m top in the column holding x = 8
+    partition = (np.floor(xx / 0.5) == 16) & (yy > 2) & (yy < 14)
+    np.testing.assert_allclose(h[partition], 3.0, atol=DEPTH_TOL_M)
     scene = read_scenes(out / "train-00000-of-00001.h5")[0]
     assert scene.surface is not None and len(scene) == 0
     assert set(np.unique(scene.surface.material)) == {

@@ -3,6 +3,10 @@
 ``depth = height of the first surface below the ray origin / room height``, in [0, 1]
 (0 = floor level), sampled at cell centres of a :class:`raytrace.GridSpec`. The ceiling is not
 part of the rendered geometry. Works for any triangle mesh (:func:`render_depth_mesh`).
+
+Vertical sheets of an imported mesh (a scanned partition wall: one layer of triangles, no
+thickness) are parallel to every ray and would never show; they are drawn at their top height
+in every cell they pass through (:func:`vertical_sheet_heights`).
 """
 
 from __future__ import annotations
@@ -52,6 +56,41 @@ def depth_mesh(scene: Scene) -> TriangleMesh:
     return mesh
 
 
+#: Sheet triangles with |n_z| below this are vertical: no downward ray can hit them.
+VERTICAL_NZ = 0.05
+
+
+def vertical_sheet_heights(surface, grid: GridSpec) -> np.ndarray:
+    """(ny, nx) float64, metres: the highest point of any vertical ``scanned`` sheet triangle
+    of ``surface`` inside each cell (-inf where none). A planar triangle's highest point over a
+    vertical line lies on its boundary, so the edges are sampled at a quarter cell."""
+    out = np.full(grid.shape, -np.inf)
+    tri = surface.vertices[surface.faces].astype(np.float64)
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    nz = np.abs(n[:, 2]) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
+    sel = (surface.solid < 0) & (surface.kind == KINDS["scanned"]) & (nz < VERTICAL_NZ)
+    if not sel.any():
+        return out
+    a = tri[sel].reshape(-1, 3)
+    b = tri[sel][:, [1, 2, 0]].reshape(-1, 3)
+    steps = np.ceil(np.linalg.norm((b - a)[:, :2], axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
+    edge = np.repeat(np.arange(len(a)), steps)
+    t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
+        np.maximum(steps - 1, 1), steps
+    )
+    p = a[edge] + t[:, None] * (b - a)[edge]
+    col = np.floor((p[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
+    row = np.floor((p[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
+    ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
+    flat = out.ravel()
+    np.maximum.at(flat, row[ok] * grid.nx + col[ok], p[ok, 2])
+    return flat.reshape(grid.shape)
+
+
 def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.ndarray:
     """Depth map of a warehouse scene, ``(ny, nx)`` float32 in [0, 1]."""
-    return render_depth_mesh(depth_mesh(scene), grid, scene.room_size_m[2], backend)
+    depth = render_depth_mesh(depth_mesh(scene), grid, scene.room_size_m[2], backend)
+    if scene.surface is not None:
+        walls = vertical_sheet_heights(scene.surface, grid) / scene.room_size_m[2]
+        depth = np.maximum(depth, np.clip(walls, 0.0, 1.0)).astype(np.float32)
+    return depth
