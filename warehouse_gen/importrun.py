@@ -16,21 +16,26 @@ from .seeding import sample_seed
 from .storage import SCHEMA_VERSION, ShardRecord, sha256_file, shard_name, write_scene_shard
 
 
-def import_mesh(path, out_dir, config: ImportConfig | None = None, *, overwrite: bool = False):
+def import_mesh(
+    path, out_dir, config: ImportConfig | None = None, *, overwrite: bool = False, on_stage=None
+):
     """Import the mesh file ``path`` into a one-scene dataset in ``out_dir``.
 
     Returns ``(manifest, report)``; ``report`` is a :class:`~warehouse_gen.meshimport.ImportReport`.
+    ``on_stage(text)`` is told as each stage starts.
     Nothing is written before the mesh has passed every check; the same file and config give
     byte-identical output.
     """
     config = config or ImportConfig()
     path = Path(path)
-    scene, report, fmt = build_surface(path, config)
+    scene, report, fmt = build_surface(path, config, on_stage)
     source = {"file": path.name, "format": fmt, "sha256": sha256_file(path)}
     resolved = {"import": config.to_dict(), "source": source}
     digest = config_digest(resolved)
     out = Path(out_dir)
     claim_output(out, digest, overwrite)
+    if on_stage:
+        on_stage(f"rendering the depth map and writing {out}")
     grid = GridSpec.covering(scene.room_size_m[0], scene.room_size_m[1], config.resolution)
     depth = render_depth(scene, grid).astype(config.depth_dtype)[None]
     placement = report.placement

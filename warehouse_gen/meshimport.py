@@ -293,6 +293,28 @@ def assign_materials(loaded: LoadedMesh, config: ImportConfig):
     return material, thickness, report, unused
 
 
+def _group_counts(*keys) -> tuple[np.ndarray, np.ndarray]:
+    """For rows keyed by equal-length int64 arrays: the group id of every row (groups in
+    sorted key order) and each row's group size. Sorting int keys is far faster than
+    ``np.unique(axis=0)``."""
+    order = np.lexsort(keys[::-1])
+    sk = [k[order] for k in keys]
+    start = np.ones(len(order), dtype=bool)
+    if len(order):
+        start[1:] = np.any([k[1:] != k[:-1] for k in sk], axis=0)
+    gid_sorted = np.cumsum(start) - 1
+    sizes = np.bincount(gid_sorted)
+    gid = np.empty(len(order), dtype=np.int64)
+    gid[order] = gid_sorted
+    return gid, sizes[gid]
+
+
+def _edges(f):
+    """(3 nt,) first and second vertex of each triangle's edges (0-1, 1-2, 2-0)."""
+    e = f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    return e[:, 0], e[:, 1]
+
+
 def manifold_components(faces) -> np.ndarray:
     """(nt,) component label of each triangle, joining triangles only across edges that
     exactly two triangles share (two boxes sharing an edge or a face stay apart)."""
@@ -300,11 +322,10 @@ def manifold_components(faces) -> np.ndarray:
     from scipy.sparse.csgraph import connected_components
 
     nt = len(faces)
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, inv, cnt = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
-    inv = inv.reshape(-1)
-    pair = np.flatnonzero(cnt[inv] == 2)
-    order = pair[np.argsort(inv[pair], kind="stable")]  # the two uses of each edge, adjacent
+    p, q = _edges(faces)
+    gid, size = _group_counts(np.minimum(p, q), np.maximum(p, q))
+    pair = np.flatnonzero(size == 2)
+    order = pair[np.argsort(gid[pair], kind="stable")]  # the two uses of each edge, adjacent
     a, b = order[0::2] // 3, order[1::2] // 3
     graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(nt, nt))
     return connected_components(graph, directed=False)[1]
@@ -316,16 +337,15 @@ def _components(f):
     nt = len(f)
     comp = manifold_components(f)
     n_comp = int(comp.max()) + 1 if nt else 0
-    directed = f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    owner = np.repeat(comp, 3)[:, None]
+    p, q = _edges(f)
+    owner = np.repeat(comp, 3).astype(np.int64)
 
-    def all_faces_of_comp(keys, want):
-        _, inv, cnt = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-        face_ok = (cnt[inv.reshape(-1)] == want).reshape(nt, 3).all(axis=1)
+    def all_faces_of_comp(size, want):
+        face_ok = (size == want).reshape(nt, 3).all(axis=1)
         return np.bincount(comp, weights=~face_ok, minlength=n_comp) == 0
 
-    closed = all_faces_of_comp(np.hstack([owner, np.sort(directed, axis=1)]), 2)
-    consistent = all_faces_of_comp(np.hstack([owner, directed]), 1)
+    closed = all_faces_of_comp(_group_counts(owner, np.minimum(p, q), np.maximum(p, q))[1], 2)
+    consistent = all_faces_of_comp(_group_counts(owner, p, q)[1], 1)
     return comp, closed, consistent
 
 
@@ -375,7 +395,15 @@ def find_solids(vertices, faces):
         tm = trimesh.Trimesh(v, faces[retry], process=False)
         tm.merge_vertices(digits_vertex=6)
         f[retry] = np.asarray(tm.faces, np.int64) + len(v)  # merged ids, apart from raw ids
-        comp, closed, consistent = _components(f)
+        # merged faces share no vertex with the others: only they need new components
+        c2, closed2, consistent2 = _components(f[retry])
+        keep = np.unique(comp[~retry])
+        relabel = np.full(len(closed), -1, np.int64)
+        relabel[keep] = np.arange(len(keep))
+        comp = np.where(retry, 0, relabel[comp])
+        comp[retry] = c2 + len(keep)
+        closed = np.concatenate([closed[keep], closed2])
+        consistent = np.concatenate([consistent[keep], consistent2])
         merged_v = np.concatenate([v, np.asarray(tm.vertices)])
     else:
         merged_v = v
@@ -552,8 +580,11 @@ class ImportReport:
         return out
 
 
-def build_surface(path, config: ImportConfig):
-    """Every stage up to the placed :class:`Scene`; returns (scene, report, loaded format)."""
+def build_surface(path, config: ImportConfig, on_stage=None):
+    """Every stage up to the placed :class:`Scene`; returns (scene, report, loaded format).
+    ``on_stage(text)`` is told as each stage starts (progress on large meshes)."""
+    say = on_stage or (lambda text: None)
+    say(f"reading {path}")
     loaded = load_mesh_file(path)
     v = orient(loaded.vertices, config.up, config.scale)
     check_mesh(path, v, loaded.faces, config.max_faces)
@@ -564,7 +595,9 @@ def build_surface(path, config: ImportConfig):
     if not len(loaded.faces):
         raise MeshImportError(f"{path}: every triangle is degenerate (zero area)")
     material, thickness, mat_report, unused = assign_materials(loaded, config)
+    say(f"finding closed solids among {len(loaded.faces):,} triangles")
     faces, solid = find_solids(loaded.vertices, loaded.faces)
+    say("finding floor, ceiling and walls")
     kind, placed, placement = classify_and_place(loaded.vertices, faces, solid, config)
     surface = SurfaceMesh(placed, faces, material, kind, solid, thickness)
     scene = Scene(np.zeros((0, 2, 3), np.float32), np.zeros(0, np.uint8), np.zeros(0, np.uint8),

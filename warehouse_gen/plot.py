@@ -127,11 +127,14 @@ def _map(fig, ax, data, ds: _Dataset, title, unit, cmap, vmin=None, vmax=None, b
 
 
 def _decorate(ax, ds: _Dataset, name=None):
+    """Outline the evaluation areas (black on the light depth maps, white on label maps) and
+    mark label set ``name``'s transmitters, lights or heat sources."""
     from matplotlib.patches import Rectangle  # noqa: TID251
 
+    color = "black" if name is None else "white"
     for area, (x0, y0, x1, y1) in ds.m.get("areas_m", {}).items():
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="white", lw=1.0, ls="--"))
-        ax.text(x0 + 0.5, y1 - 0.5, area.replace("area", "A"), color="white", fontsize=7,
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec=color, lw=1.0, ls="--"))
+        ax.text(x0 + 0.5, y1 - 0.5, area.replace("area", "A"), color=color, fontsize=7,
                 va="top", ha="left")  # fmt: skip
     if name is not None:
         kind = ds.labels[name]["kind"]

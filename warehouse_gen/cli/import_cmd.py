@@ -92,7 +92,8 @@ def import_(
         max_faces=max_faces,
         seed=seed,
     )
-    manifest, report = import_mesh(mesh, out_dir, config, overwrite=overwrite)
+    manifest, report = import_mesh(mesh, out_dir, config, overwrite=overwrite,
+                                   on_stage=lambda text: click.echo(text + " ...", err=True))  # fmt: skip
     for line in report.lines():
         click.echo(line, err=True)
     grid = manifest["grid"]
