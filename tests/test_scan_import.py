@@ -303,3 +303,50 @@ def test_mesh_import_error_is_a_whgen_error(tmp_path):
     with pytest.raises(MeshImportError, match="no such file"):
         import_mesh(tmp_path / "missing.ply", tmp_path / "o")
     assert KINDS["scanned"] == 9 and MATERIAL_NAMES[10] == "ceiling_board"
+
+
+@pytest.mark.parametrize("suffix", [".ply", ".obj", ".glb"])
+def test_truncated_and_corrupted_mesh_files_never_crash(tmp_path, suffix):
+    """Valid files cut short or with flipped bytes: imported (exit 0) or refused with one
+    message (exit 2), never a traceback."""
+    v, f, ids = scan_mesh()
+    good = tmp_path / f"good{suffix}"
+    if suffix == ".ply":
+        write_ply(good, v, f, ids)
+    elif suffix == ".obj":
+        good.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in v)
+                        + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in f))  # fmt: skip
+    else:
+        good.write_bytes(trimesh.Trimesh(v, f, process=False).export(file_type="glb"))
+    data = good.read_bytes()
+    rng = np.random.default_rng(0)
+    runner = CliRunner()
+    for k in range(12):
+        bad = bytearray(data[: int(rng.integers(1, len(data)))] if k % 2 else data)
+        if not k % 2:
+            for i in rng.integers(0, len(bad), 8):
+                bad[i] = int(rng.integers(0, 256))
+        path = tmp_path / f"case{k}{suffix}"
+        path.write_bytes(bytes(bad))
+        r = runner.invoke(main, ["import", str(path), "--out", str(tmp_path / f"o{k}")])
+        assert r.exit_code in (0, 2), (k, r.output, r.exception)
+        assert "Traceback" not in r.output
+
+
+def test_a_damaged_surface_in_a_shard_is_named(scan_ply, tmp_path):
+    from warehouse_gen.errors import ShardError
+    from warehouse_gen.verify import verify_dataset
+
+    out = tmp_path / "ds"
+    import_mesh(scan_ply, out, ImportConfig(resolution=16))
+    shard = out / "train-00000-of-00001.h5"
+    with h5py.File(shard, "r+") as f:
+        faces = f["geometry/surface/faces"]
+        data = faces[...]
+        data[0, 0] = 10_000  # a vertex that does not exist
+        del f["geometry/surface/faces"]
+        f["geometry/surface"].create_dataset("faces", data=data)
+    with pytest.raises(ShardError, match="invalid geometry/surface"):
+        read_scenes(shard)
+    problems = verify_dataset(out)["problems"]
+    assert any("geometry/surface" in p for p in problems) and any("sha256" in p for p in problems)

@@ -9,7 +9,6 @@ scene with one PLY mesh per material and ITU radio materials, loadable by Sionna
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -18,6 +17,7 @@ import numpy as np
 from .errors import DatasetExistsError, WhgenError
 from .meshing import scene_kinds, scene_to_mesh
 from .scene import MATERIAL_NAMES, Scene
+from .storage import write_bytes_atomic
 
 FORMATS = ("glb", "obj", "ply", "mitsuba")
 
@@ -84,19 +84,6 @@ def _check_target(path: Path, overwrite: bool) -> None:
         raise DatasetExistsError(f"{path}: exists; pass --overwrite to replace it")
     if not path.parent.is_dir():
         raise WhgenError(f"{path.parent}: no such directory")
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def _glb(scene: Scene) -> bytes:
@@ -171,7 +158,7 @@ def _mitsuba(scene: Scene, xml_path: Path, frequency_hz: float, overwrite: bool)
     for name, v, f in material_groups(scene):
         ply = mesh_dir / f"{xml_path.stem}-{name}.ply"
         _check_target(ply, overwrite)
-        _write_atomic(ply, _plain_ply(v, f))
+        write_bytes_atomic(ply, _plain_ply(v, f))
         written.append(ply)
         bsdfs.append(mitsuba_bsdf(name, thickness[name], frequency_hz))
         rel = f"meshes/{ply.name}"
@@ -184,7 +171,7 @@ def _mitsuba(scene: Scene, xml_path: Path, frequency_hz: float, overwrite: bool)
     xml = ('<scene version="2.1.0">\n'
            f"  <!-- whgen scene; radio materials for {frequency_hz:g} Hz where not ITU -->\n"
            + "".join(bsdfs) + "".join(shapes) + "</scene>\n")  # fmt: skip
-    _write_atomic(xml_path, xml.encode())
+    write_bytes_atomic(xml_path, xml.encode())
     return [xml_path, *written]
 
 
@@ -201,16 +188,16 @@ def export_scene(
     path = Path(path)
     _check_target(path, overwrite)
     if format == "glb":
-        _write_atomic(path, _glb(scene))
+        write_bytes_atomic(path, _glb(scene))
         return [path]
     if format == "ply":
-        _write_atomic(path, _ply(scene))
+        write_bytes_atomic(path, _ply(scene))
         return [path]
     if format == "obj":
         mtl = path.with_suffix(".mtl")
         _check_target(mtl, overwrite)
         obj_bytes, mtl_bytes = _obj(scene, mtl.name)
-        _write_atomic(mtl, mtl_bytes)
-        _write_atomic(path, obj_bytes)
+        write_bytes_atomic(mtl, mtl_bytes)
+        write_bytes_atomic(path, obj_bytes)
         return [path, mtl]
     return _mitsuba(scene, path, frequency_hz, overwrite)

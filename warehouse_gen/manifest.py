@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .errors import ShardError
 from .labelconfig import LABEL_NAME
-from .storage import SCHEMA_VERSION
+from .storage import SCHEMA_VERSION, write_bytes_atomic
 
 MANIFEST = "manifest.json"
 #: Journal of finished shards of an unfinished run (one JSON object per line).
@@ -23,18 +23,8 @@ def config_digest(config_dict: dict) -> str:
 
 
 def write_json_atomic(path, data) -> None:
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with open(tmp, "w", encoding="utf-8") as f:
-            json.dump(data, f, indent=1, sort_keys=True)
-            f.write("\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """Canonical JSON (sorted keys, indent 1) written atomically (see :func:`write_bytes_atomic`)."""
+    write_bytes_atomic(path, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode("utf-8"))
 
 
 def read_manifest(directory) -> dict:
