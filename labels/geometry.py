@@ -132,6 +132,50 @@ class LabelScene:
         solid_ok = self.mesh.solid[np.where(hits.hit, hits.triangle, 0)] >= 0
         return hits.hit & exiting & solid_ok
 
+    def sheet_cells(self, grid: GridSpec, height_m: float) -> np.ndarray:
+        """(ny, nx) bool: cells an open sheet (``solid == -1``) crosses at ``height_m``, strictly
+        inside ``bounds_m`` (a sheet wall is a thin obstacle in a horizontal slice; the room's
+        own walls on the bounds are not). Each triangle's cut with the plane is sampled at a
+        quarter cell."""
+        out = np.zeros(grid.shape, dtype=bool)
+        sheet = self.mesh.solid < 0
+        if not sheet.any():
+            return out
+        tri = self.mesh.triangles()[sheet].astype(np.float64)
+        z = tri[:, :, 2]
+        cut = (z.min(axis=1) < height_m) & (z.max(axis=1) > height_m)
+        tri, z = tri[cut], z[cut]
+        if not len(tri):
+            return out
+        a, b = tri, tri[:, [1, 2, 0]]
+        za, zb = z, z[:, [1, 2, 0]]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (height_m - za) / (zb - za)
+        crosses = (t >= 0) & (t <= 1) & (za != zb)
+        pts = a + np.where(crosses, t, 0.0)[..., None] * (b - a)  # (n, 3 edges, 3)
+        # the two crossing edges of each triangle (a vertex exactly on the plane counts twice)
+        first = np.argmax(crosses, axis=1)
+        last = 2 - np.argmax(crosses[:, ::-1], axis=1)
+        idx = np.arange(len(tri))
+        p, q = pts[idx, first, :2], pts[idx, last, :2]
+        steps = np.ceil(np.linalg.norm(q - p, axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
+        seg = np.repeat(idx, steps)
+        u = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
+            np.maximum(steps - 1, 1), steps
+        )
+        u = np.clip(
+            u, 1e-9, 1 - 1e-9
+        )  # an end on a cell border belongs to the cell it reaches into
+        xy = p[seg] + u[:, None] * (q - p)[seg]
+        if self.bounds_m is not None:
+            lo, hi = (np.asarray(b, dtype=np.float64)[:2] for b in self.bounds_m)
+            xy = xy[((xy > lo) & (xy < hi)).all(axis=1)]
+        col = np.floor((xy[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
+        row = np.floor((xy[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
+        ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
+        out[row[ok], col[ok]] = True
+        return out
+
     def inside_bounds(self, points) -> np.ndarray:
         if self.bounds_m is None:
             return np.ones(len(points), dtype=bool)

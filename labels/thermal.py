@@ -206,7 +206,10 @@ def label_temperature(
     config = config or ThermalConfig()
     sources = [sources] if isinstance(sources, HeatSource) else list(sources)
     pts = receiver_points(grid, config.evaluation_height_m)
-    solid = scene.inside_solid(pts).reshape(grid.shape)
+    # obstacles: cells inside a solid, and cells an open sheet (a scanned wall) passes through
+    solid = scene.inside_solid(pts).reshape(grid.shape) | scene.sheet_cells(
+        grid, config.evaluation_height_m
+    )
     k = np.where(solid, config.k_obstacle_w_m_k, config.k_air_w_m_k)
     q = np.zeros(grid.shape)
     for s in sources:

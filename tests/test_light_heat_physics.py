@@ -20,7 +20,7 @@ from labels.errors import LabelInputError
 from labels.geometry import LabelScene, room_planes
 from labels.illumination import IlluminationConfig, Light, label_illumination
 from labels.thermal import Boundary, HeatSource, ThermalConfig, label_temperature, solve_steady_heat
-from raytrace import GridSpec
+from raytrace import GridSpec, TriangleMesh
 from warehouse_gen.meshing import boxes_to_mesh
 
 LUX_RTOL = 0.01
@@ -178,6 +178,33 @@ def test_an_insulating_wall_with_one_gap():
     assert right.max() > 0.05
     r, c = np.unravel_index(np.argmax(right), right.shape)
     assert n - 9 <= r <= n - 1 and c < 4  # the far side is warmest right behind the gap
+
+
+def test_a_sheet_wall_is_a_one_cell_obstacle_like_a_thin_box():
+    """An open sheet (a scanned partition, no thickness) through column 17 of the slice gives
+    exactly the map of a closed 0.4 m box filling that column's centres."""
+    grid = GridSpec(0, 0, 0.5, 40, 40)
+    src = HeatSource((4.0, 10.0), 50.0)
+    x = 8.75  # centre of column 17
+    box = room([[[x - 0.2, 0.0, 0.001], [x + 0.2, 16.0, 3.0]]], [2])
+    v = np.array([[x, 0.0, 0.0], [x, 16.0, 0.0], [x, 16.0, 3.0], [x, 0.0, 3.0]])
+    shell = room()
+    sheet_mesh = TriangleMesh(
+        np.concatenate([shell.mesh.vertices, v]),
+        np.concatenate(
+            [shell.mesh.faces, np.array([[0, 1, 2], [0, 2, 3]]) + len(shell.mesh.vertices)]
+        ),
+        np.concatenate([shell.mesh.material, [2, 2]]),
+        np.concatenate([shell.mesh.solid, [-1, -1]]),
+    )
+    sheet = LabelScene(sheet_mesh, NAMES, shell.bounds_m, shell.planes)
+    cfg = ThermalConfig(k_obstacle_w_m_k=0.0)
+    a, b = label_temperature(box, src, grid, cfg), label_temperature(sheet, src, grid, cfg)
+    np.testing.assert_array_equal(a.valid, b.valid)
+    assert (~b.valid[:32, 17]).all() and b.valid[32:, 17].all() and b.valid[:, 16].all()
+    np.testing.assert_allclose(a.temperature_c, b.temperature_c, rtol=1e-12)
+    # the room's own walls on the bounds are no obstacle in the slice
+    assert not sheet.sheet_cells(grid, 1.0)[:, [0, 39]].any()
 
 
 def test_temperature_label_on_a_scene():

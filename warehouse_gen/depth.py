@@ -78,6 +78,7 @@ def vertical_sheet_heights(surface, grid: GridSpec) -> np.ndarray:
     t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
         np.maximum(steps - 1, 1), steps
     )
+    t = np.clip(t, 1e-9, 1 - 1e-9)  # an end on a cell border belongs to the cell it reaches into
     p = a[edge] + t[:, None] * (b - a)[edge]
     col = np.floor((p[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
     row = np.floor((p[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
