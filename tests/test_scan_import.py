@@ -227,6 +227,26 @@ def test_a_watertight_room_shell_is_walls_not_an_obstacle(tmp_path):
     assert heights(tmp_path / "ds").max() == pytest.approx(4.0, abs=DEPTH_TOL_M)
 
 
+def test_the_radio_label_sees_the_ceiling_the_depth_map_hides(tmp_path):
+    """Same room with and without its ceiling sheet: identical depth maps, but the ceiling's
+    reflection adds power in line of sight (image method off the detected ceiling plane)."""
+    cfg = ImportConfig(materials=MAPPING, resolution=20, ceiling_m=H)
+    with_c = write_ply(tmp_path / "with.ply", *scan_mesh(ceiling=True))
+    without = write_ply(tmp_path / "without.ply", *scan_mesh(ceiling=False))
+    maps = {}
+    for name, path in (("with", with_c), ("without", without)):
+        out = tmp_path / name
+        import_mesh(path, out, cfg)
+        r = CliRunner().invoke(main, ["label", str(out), "--tx", "4,8,3", "sbr_rays=0"])
+        assert r.exit_code == 0, r.output
+        with h5py.File(out / "labels/radio/train-00000-of-00001.h5", "r") as f:
+            maps[name] = (f["rss_dbm"][0], f["los"][0].astype(bool))
+    np.testing.assert_array_equal(heights(tmp_path / "with"), heights(tmp_path / "without"))
+    (a, los), (b, _) = maps["with"], maps["without"]
+    gain = (a - b)[los]
+    assert np.median(gain) > 0.1 and (gain > -1e-3).all()  # ~0.2 dB off a concrete ceiling
+
+
 def test_ceiling_detection_and_the_ceiling_option(tmp_path):
     open_top = write_ply(tmp_path / "open.ply", *scan_mesh(ceiling=False))
     _, report = import_mesh(

@@ -15,7 +15,9 @@ from .options import json_option, overwrite_option, translate_errors
 @click.argument("directory", type=click.Path(file_okay=False))
 @json_option
 @click.option("--plots", "plots_path", type=click.Path(dir_okay=False), default=None,
-              help="Also write a PNG of label histograms and radio path loss vs distance.")  # fmt: skip
+              is_flag=False, flag_value="whgen-stats.png",
+              help="Also write a PNG of label histograms and radio path loss vs distance "
+                   "(default file whgen-stats.png).")  # fmt: skip
 @overwrite_option
 @translate_errors
 def info(directory, as_json, plots_path, overwrite):
