@@ -4,7 +4,8 @@ Not part of CI: needs ``sionna-rt`` (CPU through Dr.Jit's LLVM backend; point
 ``DRJIT_LIBLLVM_PATH`` at LLVM 19, e.g. Debian's ``libllvm19``: older versions crash) in the
 same environment as whgen. The script
 
-1. generates one warehouse of a preset (default ``quickstart``, sample 0) at ``--resolution``,
+1. generates one warehouse of a preset (default ``quickstart``, sample 0) at ``--resolution``
+   (or takes sample ``--index`` of an existing ``--dataset``, e.g. a ``whgen import``),
 2. exports it with ``whgen export --format mitsuba`` (ITU radio materials, one mesh per
    material),
 3. computes whgen's map (``label_radio``, default mechanisms) and Sionna RT's
@@ -31,15 +32,16 @@ from pathlib import Path
 import numpy as np
 
 
-def whgen_scene(preset: str, resolution: int, index: int, workdir: Path):
+def whgen_scene(preset: str, resolution: int, index: int, workdir: Path, dataset=None):
     from warehouse_gen.export import export_scene, read_sample_scene
     from warehouse_gen.pipeline import generate_dataset
     from warehouse_gen.presets import resolve_preset
 
-    config = resolve_preset(preset, [f"render.resolution={resolution}"])
-    out = workdir / "ds"
-    generate_dataset(config, out, preset=preset)
-    scene, manifest = read_sample_scene(out, index)
+    if dataset is None:
+        config = resolve_preset(preset, [f"render.resolution={resolution}"])
+        dataset = workdir / "ds"
+        generate_dataset(config, dataset, preset=preset)
+    scene, manifest = read_sample_scene(dataset, index)
     xml = workdir / "scene.xml"
     export_scene(scene, xml, "mitsuba")
     return scene, manifest, xml
@@ -119,6 +121,8 @@ def compare(whgen_map, pg_sionna, centers, grid):
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--preset", default="quickstart")
+    p.add_argument("--dataset", type=Path, default=None,
+                   help="use sample --index of this existing dataset (e.g. a whgen import)")  # fmt: skip
     p.add_argument("--index", type=int, default=0)
     p.add_argument("--resolution", type=int, default=64)
     p.add_argument("--frequency-hz", type=float, default=3.5e9)
@@ -131,12 +135,15 @@ def main():
     p.add_argument("--depth", type=int, default=3, help="Sionna max_depth")
     p.add_argument("--sionna-diffraction", action="store_true")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    p.add_argument("--save", type=Path, default=None,
+                   help="also write both path-gain maps (dB), los and valid to this .npz")  # fmt: skip
     args = p.parse_args()
 
     from warehouse_gen.labelconfig import parse_tx
 
     with tempfile.TemporaryDirectory() as tmp:
-        scene, manifest, xml = whgen_scene(args.preset, args.resolution, args.index, Path(tmp))
+        scene, manifest, xml = whgen_scene(args.preset, args.resolution, args.index, Path(tmp),
+                                           args.dataset)  # fmt: skip
         tx = parse_tx(args.tx, manifest["room_size_m"], 0.5)
         m, grid, t_whgen = run_whgen(scene, manifest, tx, args)
         pg, centers, t_load, t_sionna = run_sionna(xml, grid, tx, args)
@@ -149,7 +156,8 @@ def main():
         sionna_diffraction=args.sionna_diffraction, whgen_sbr_rays=args.whgen_rays,
     )  # fmt: skip
     a = result["all"]
-    print(f"{args.preset} sample {args.index}, {grid.ny} x {grid.nx} cells, tx {tuple(tx)}")
+    source = args.dataset or args.preset
+    print(f"{source} sample {args.index}, {grid.ny} x {grid.nx} cells, tx {tuple(tx)}")
     print(f"cells both reach: {result['cells_both_reach']} of {result['cells']} "
           f"(whgen only {result['whgen_only']}, Sionna only {result['sionna_only']})")  # fmt: skip
     for name in ("all", "los", "nlos"):
@@ -161,6 +169,10 @@ def main():
           f"ratio {t_sionna / t_whgen:.1f}x")  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(result, indent=1))
+    if args.save:
+        theirs = 10 * np.log10(np.where(pg > 0, pg, np.nan))
+        np.savez(args.save, whgen_db=m.path_gain_db, sionna_db=theirs, los=m.los, valid=m.valid,
+                 x_m=grid.cell_centers_m()[0], y_m=grid.cell_centers_m()[1])  # fmt: skip
     return a
 
 

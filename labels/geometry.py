@@ -176,12 +176,59 @@ class LabelScene:
         out[row[ok], col[ok]] = True
         return out
 
+    def vertical_sheet_heights(self, grid: GridSpec) -> np.ndarray:
+        """(ny, nx) float64, metres: top of the vertical open sheets (not ``overhead``) in each
+        cell strictly inside the bounds, -inf elsewhere: obstacles a downward ray cannot see."""
+        sel = (self.mesh.solid < 0) & vertical_triangles(self.mesh)
+        if self.overhead is not None:
+            sel &= ~np.asarray(self.overhead, dtype=bool)
+        return edge_height_map(self.mesh.triangles()[sel], grid, self.bounds_m)
+
     def inside_bounds(self, points) -> np.ndarray:
         if self.bounds_m is None:
             return np.ones(len(points), dtype=bool)
         lo, hi = (np.asarray(b, dtype=np.float64) for b in self.bounds_m)
         p = np.asarray(points, dtype=np.float64)
         return ((p > lo) & (p < hi)).all(axis=1)
+
+
+#: Triangles with |n_z| below this are vertical: no downward ray can hit them.
+VERTICAL_NZ = 0.05
+
+
+def edge_height_map(triangles, grid: GridSpec, bounds_m=None) -> np.ndarray:
+    """(ny, nx) float64, metres: the highest point of the ``(n, 3, 3)`` triangles' edges in
+    each cell (-inf where none), edges sampled at a quarter cell; with ``bounds_m`` only points
+    strictly inside its x-y rectangle count. For a vertical triangle the highest point over a
+    vertical line lies on its boundary, so this is its top height in every cell it crosses."""
+    out = np.full(grid.shape, -np.inf)
+    tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
+    if not len(tri):
+        return out
+    a = tri.reshape(-1, 3)
+    b = tri[:, [1, 2, 0]].reshape(-1, 3)
+    steps = np.ceil(np.linalg.norm((b - a)[:, :2], axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
+    edge = np.repeat(np.arange(len(a)), steps)
+    t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
+        np.maximum(steps - 1, 1), steps
+    )
+    t = np.clip(t, 1e-9, 1 - 1e-9)  # an end on a cell border belongs to the cell it reaches into
+    p = a[edge] + t[:, None] * (b - a)[edge]
+    if bounds_m is not None:
+        lo, hi = (np.asarray(v, dtype=np.float64)[:2] for v in bounds_m)
+        p = p[((p[:, :2] > lo) & (p[:, :2] < hi)).all(axis=1)]
+    col = np.floor((p[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
+    row = np.floor((p[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
+    ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
+    flat = out.ravel()
+    np.maximum.at(flat, row[ok] * grid.nx + col[ok], p[ok, 2])
+    return flat.reshape(grid.shape)
+
+
+def vertical_triangles(mesh: TriangleMesh) -> np.ndarray:
+    """(nt,) bool: triangles whose normal is horizontal within :data:`VERTICAL_NZ`."""
+    n = mesh.face_normals()
+    return np.abs(n[:, 2]) < VERTICAL_NZ
 
 
 def room_planes(bounds_m, materials=("concrete",) * 6) -> tuple[Plane, ...]:

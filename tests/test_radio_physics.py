@@ -258,6 +258,21 @@ def test_knife_edge_over_a_thin_screen():
     assert not m.los.any()
 
 
+def test_knife_edge_over_a_single_sheet_screen():
+    """The same 4 m metal screen as one open sheet (no thickness, invisible from above): the
+    diffraction profile still sees it, so the loss is the same J(nu), not free space."""
+    v = np.array([[10.0, -50, 0], [10.0, 50, 0], [10.0, 50, 4.0], [10.0, -50, 4.0]])
+    sheet = TriangleMesh(v, np.array([[0, 1, 2], [0, 2, 3]]), [1, 1])
+    box = boxes_to_mesh(np.array([[[9.95, -50, 0], [10.05, 50, 4.0]]]), [1])
+    tx = Transmitter((0.0, 0.0, 1.5))
+    grid = GridSpec(19.5, -0.5, 0.1, nx=10, ny=10)
+    cfg = RadioConfig(image_order=0, sbr_rays=0, diffraction=True)
+    a = label_radio(LabelScene(sheet, NAMES), tx, grid, cfg)
+    b = label_radio(LabelScene(box, NAMES), tx, grid, cfg)
+    np.testing.assert_allclose(a.path_gain_db, b.path_gain_db, atol=KNIFE_EDGE_TOL_DB)
+    assert not a.los.any()
+
+
 def test_knife_edge_loss_values():
     assert knife_edge_loss_db(0.0) == pytest.approx(6.0, abs=0.05)  # half the field
     assert knife_edge_loss_db(-0.8) == 0.0

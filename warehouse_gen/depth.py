@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from labels.geometry import edge_height_map, vertical_triangles
 from raytrace import GridSpec, TriangleMesh, make_caster
 
 from .meshing import boxes_to_mesh, join_meshes, surface_to_mesh
@@ -56,36 +57,12 @@ def depth_mesh(scene: Scene) -> TriangleMesh:
     return mesh
 
 
-#: Sheet triangles with |n_z| below this are vertical: no downward ray can hit them.
-VERTICAL_NZ = 0.05
-
-
 def vertical_sheet_heights(surface, grid: GridSpec) -> np.ndarray:
-    """(ny, nx) float64, metres: the highest point of any vertical ``scanned`` sheet triangle
-    of ``surface`` inside each cell (-inf where none). A planar triangle's highest point over a
-    vertical line lies on its boundary, so the edges are sampled at a quarter cell."""
-    out = np.full(grid.shape, -np.inf)
-    tri = surface.vertices[surface.faces].astype(np.float64)
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    nz = np.abs(n[:, 2]) / np.maximum(np.linalg.norm(n, axis=1), 1e-300)
-    sel = (surface.solid < 0) & (surface.kind == KINDS["scanned"]) & (nz < VERTICAL_NZ)
-    if not sel.any():
-        return out
-    a = tri[sel].reshape(-1, 3)
-    b = tri[sel][:, [1, 2, 0]].reshape(-1, 3)
-    steps = np.ceil(np.linalg.norm((b - a)[:, :2], axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
-    edge = np.repeat(np.arange(len(a)), steps)
-    t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
-        np.maximum(steps - 1, 1), steps
-    )
-    t = np.clip(t, 1e-9, 1 - 1e-9)  # an end on a cell border belongs to the cell it reaches into
-    p = a[edge] + t[:, None] * (b - a)[edge]
-    col = np.floor((p[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
-    row = np.floor((p[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
-    ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
-    flat = out.ravel()
-    np.maximum.at(flat, row[ok] * grid.nx + col[ok], p[ok, 2])
-    return flat.reshape(grid.shape)
+    """(ny, nx) float64, metres: the top of the vertical ``scanned`` sheet triangles of
+    ``surface`` in each cell they cross (-inf where none); the room's own walls are left out."""
+    mesh = surface_to_mesh(surface)
+    sel = (surface.solid < 0) & (surface.kind == KINDS["scanned"]) & vertical_triangles(mesh)
+    return edge_height_map(mesh.triangles()[sel], grid)
 
 
 def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.ndarray:

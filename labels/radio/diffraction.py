@@ -57,7 +57,8 @@ def profile_grid(scene, grid: GridSpec, points) -> GridSpec:
 def height_map_m(scene, grid: GridSpec) -> np.ndarray:
     """(ny, nx) float64, metres: height of the first surface seen straight down from just
     below the ceiling (the room's top plane) at each cell centre, ignoring the scene's
-    ``overhead`` triangles (a scanned ceiling); 0 where nothing is hit."""
+    ``overhead`` triangles (a scanned ceiling), and the top of vertical open sheets in the
+    cells they cross; 0 where nothing is hit."""
     if scene.bounds_m is not None:
         top = float(scene.bounds_m[1][2]) - 10 * SELF_HIT_OFFSET_M
     else:
@@ -66,8 +67,10 @@ def height_map_m(scene, grid: GridSpec) -> np.ndarray:
     o = np.stack([x.ravel(), y.ravel(), np.full(x.size, top)], axis=1)
     d = np.tile([0.0, 0.0, -1.0], (len(o), 1))
     hits = scene.profile_caster.first_hit(o, d)
-    h = np.where(hits.hit, top - hits.distance_m, 0.0)
-    return np.maximum(h, 0.0).reshape(grid.shape)
+    h = np.where(hits.hit, top - hits.distance_m, 0.0).reshape(grid.shape)
+    # vertical sheets (a scanned partition) are invisible from above but are obstacles
+    h = np.maximum(h, np.minimum(scene.vertical_sheet_heights(grid), top))
+    return np.maximum(h, 0.0)
 
 
 def _sample(heights, grid, x, y):
