@@ -87,7 +87,16 @@ def run_sionna(xml: Path, grid, tx_position, args):
     return pg, centers, t_load, time.perf_counter() - t1
 
 
-def compare(whgen_map, pg_sionna, centers, grid):
+def _stats(d):
+    return {
+        "cells": int(len(d)),
+        "median_abs_db": float(np.median(np.abs(d))) if len(d) else None,
+        "p90_abs_db": float(np.percentile(np.abs(d), 90)) if len(d) else None,
+        "median_db": float(np.median(d)) if len(d) else None,
+    }
+
+
+def compare(whgen_map, pg_sionna, centers, grid, regions=()):
     x, y = grid.cell_centers_m()
     if not (
         np.allclose(centers[..., 0], x, atol=1e-3) and np.allclose(centers[..., 1], y, atol=1e-3)
@@ -108,14 +117,24 @@ def compare(whgen_map, pg_sionna, centers, grid):
         ("los", both & whgen_map.los),
         ("nlos", both & ~whgen_map.los),
     ):
-        d = diff[sel]
-        out[name] = {
-            "cells": int(sel.sum()),
-            "median_abs_db": float(np.median(np.abs(d))) if len(d) else None,
-            "p90_abs_db": float(np.percentile(np.abs(d), 90)) if len(d) else None,
-            "median_db": float(np.median(d)) if len(d) else None,
-        }
+        out[name] = _stats(diff[sel])
+    out["regions"] = {}
+    for name, (x0, y0, x1, y1) in regions:
+        inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+        out["regions"][name] = _stats(diff[both & inside])
     return out
+
+
+def parse_region(text):
+    """``NAME:x0,y0,x1,y1`` (metres) -> (name, (x0, y0, x1, y1))."""
+    name, _, box = text.partition(":")
+    try:
+        values = tuple(float(v) for v in box.split(","))
+    except ValueError:
+        values = ()
+    if not name or len(values) != 4:
+        raise argparse.ArgumentTypeError(f"region {text!r} must be NAME:x0,y0,x1,y1")
+    return name, values
 
 
 def main():
@@ -134,6 +153,8 @@ def main():
     p.add_argument("--sionna-rays", type=int, default=1_000_000)
     p.add_argument("--depth", type=int, default=3, help="Sionna max_depth")
     p.add_argument("--sionna-diffraction", action="store_true")
+    p.add_argument("--region", type=parse_region, action="append", default=[],
+                   help="also report cells in NAME:x0,y0,x1,y1 (metres); repeatable")  # fmt: skip
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     p.add_argument("--save", type=Path, default=None,
                    help="also write both path-gain maps (dB), los and valid to this .npz")  # fmt: skip
@@ -147,7 +168,7 @@ def main():
         tx = parse_tx(args.tx, manifest["room_size_m"], 0.5)
         m, grid, t_whgen = run_whgen(scene, manifest, tx, args)
         pg, centers, t_load, t_sionna = run_sionna(xml, grid, tx, args)
-    result = compare(m, pg, centers, grid)
+    result = compare(m, pg, centers, grid, args.region)
     result.update(
         preset=args.preset, resolution=args.resolution, tx_m=list(tx),
         frequency_hz=args.frequency_hz, whgen_s=round(t_whgen, 3),
@@ -160,8 +181,9 @@ def main():
     print(f"{source} sample {args.index}, {grid.ny} x {grid.nx} cells, tx {tuple(tx)}")
     print(f"cells both reach: {result['cells_both_reach']} of {result['cells']} "
           f"(whgen only {result['whgen_only']}, Sionna only {result['sionna_only']})")  # fmt: skip
-    for name in ("all", "los", "nlos"):
-        r = result[name]
+    for name, r in [(n, result[n]) for n in ("all", "los", "nlos")] + list(
+        result["regions"].items()
+    ):
         if r["cells"]:
             print(f"  {name:<4} {r['cells']:>6} cells: |whgen - Sionna| median {r['median_abs_db']:.2f} dB, "
                   f"p90 {r['p90_abs_db']:.2f} dB; median whgen - Sionna {r['median_db']:+.2f} dB")  # fmt: skip

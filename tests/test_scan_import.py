@@ -18,6 +18,7 @@ from click.testing import CliRunner
 
 from warehouse_gen.cli import main
 from warehouse_gen.errors import MeshImportError
+from warehouse_gen.examplescan import RACKS_X_M, SIZE_M, example_scan, write_ply
 from warehouse_gen.importrun import import_mesh
 from warehouse_gen.labelscene import label_scene
 from warehouse_gen.loader import WhgenDataset
@@ -27,48 +28,14 @@ from warehouse_gen.storage import read_scenes
 
 DEPTH_TOL_M = 6.0 / 1024
 ROUNDTRIP_AGREEMENT = 0.95
-SX, SY, H = 20.0, 16.0, 6.0
-RACKS_X = (12.0, 15.0)  # two closed metal racks, 1.2 m deep, 4 m tall, y in [3, 13]
-
-
-def quad(p0, p1, p2, p3):
-    return [p0, p1, p2, p3], [[0, 1, 2], [0, 2, 3]]
+SX, SY, H = SIZE_M
+RACKS_X = RACKS_X_M  # two closed metal racks, 1.2 m deep, 4 m tall, y in [3, 13]
 
 
 def scan_mesh(ceiling=True, scale=1.0, closed_shell=False):
-    """A 20 x 16 x 6 m room as a scanner gives it: floor, walls and ceiling are single sheets
-    (ids 0, concrete), a 4 cm wood partition sheet (id 2), two closed metal racks (id 1)."""
-    vs, fs, ms = [], [], []
-
-    def add(v, f, mid):
-        fs.extend([[a + len(vs) for a in t] for t in f])
-        vs.extend(v)
-        ms.extend([mid] * len(f))
-
-    if closed_shell:  # one watertight box around the room (normals inward, as scans often are)
-        b = trimesh.creation.box(bounds=[[0, 0, 0], [SX, SY, H]])
-        add(b.vertices.tolist(), np.asarray(b.faces)[:, ::-1].tolist(), 0)
-    else:
-        add(*quad((0, 0, 0), (SX, 0, 0), (SX, SY, 0), (0, SY, 0)), 0)
-        if ceiling:
-            add(*quad((0, 0, H), (0, SY, H), (SX, SY, H), (SX, 0, H)), 0)
-        add(*quad((0, 0, 0), (0, 0, H), (SX, 0, H), (SX, 0, 0)), 0)
-        add(*quad((0, SY, 0), (SX, SY, 0), (SX, SY, H), (0, SY, H)), 0)
-        add(*quad((0, 0, 0), (0, SY, 0), (0, SY, H), (0, 0, H)), 0)
-        add(*quad((SX, 0, 0), (SX, 0, H), (SX, SY, H), (SX, SY, 0)), 0)
-    add(*quad((8, 2, 0), (8, 2, 3), (8, 14, 3), (8, 14, 0)), 2)
-    for x0 in RACKS_X:
-        b = trimesh.creation.box(bounds=[[x0, 3, 0.001], [x0 + 1.2, 13, 4.0]])
-        add(b.vertices.tolist(), b.faces.tolist(), 1)
-    return np.asarray(vs, float) * scale, np.asarray(fs), np.asarray(ms, np.int32)
-
-
-def write_ply(path, v, f, ids=None):
-    m = trimesh.Trimesh(v, f, process=False)
-    if ids is not None:
-        m.face_attributes["material_id"] = ids
-    path.write_bytes(trimesh.exchange.ply.export_ply(m, encoding="binary", include_attributes=True))
-    return path
+    """The example room (warehouse_gen.examplescan): floor, walls and ceiling single sheets
+    (id 0, concrete), a 4 cm wood partition sheet (id 2), two closed metal racks (id 1)."""
+    return example_scan(ceiling=ceiling, scale=scale, closed_shell=closed_shell)
 
 
 MAPPING = {"0": MaterialEntry("concrete"), "1": MaterialEntry("metal"),
