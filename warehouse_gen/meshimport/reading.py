@@ -1,0 +1,143 @@
+"""Reading a mesh file (PLY, OBJ, GLB) into arrays with per-face material keys; orienting,
+scaling and checking it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from warehouse_gen.errors import MeshImportError
+
+#: File types ``whgen import`` reads (by suffix).
+FORMATS = {".ply": "ply", ".obj": "obj", ".glb": "glb", ".gltf": "gltf"}
+#: Up axes ``--up`` accepts, and the rotation taking each to +z (rows: new x, y, z).
+UP_ROTATIONS = {
+    "z": ((1, 0, 0), (0, 1, 0), (0, 0, 1)),
+    "-z": ((1, 0, 0), (0, -1, 0), (0, 0, -1)),
+    "y": ((1, 0, 0), (0, 0, -1), (0, 1, 0)),  # glTF's convention: +y up
+    "-y": ((1, 0, 0), (0, 0, 1), (0, -1, 0)),
+    "x": ((0, 1, 0), (0, 0, 1), (1, 0, 0)),
+    "-x": ((0, 1, 0), (0, 0, -1), (-1, 0, 0)),
+}
+#: Plausible building sizes after scaling: anything outside is taken as a units mistake.
+MIN_SPAN_M, MAX_SPAN_M, MAX_HEIGHT_M = 1.0, 2000.0, 200.0
+
+
+@dataclass(frozen=True, eq=False)
+class LoadedMesh:
+    """A mesh file as arrays: ``vertices`` (nv, 3) float64 in file units, ``faces`` (nt, 3)
+    int64, ``face_key`` (nt,) index into ``keys`` (the file's material keys, ``None`` for
+    faces that carry none)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    face_key: np.ndarray
+    keys: tuple
+    format: str
+
+
+def load_mesh_file(path) -> LoadedMesh:
+    """Read PLY (face property ``material_id``), OBJ (``usemtl`` groups; keep the .mtl next to
+    it for their names) or GLB/glTF (one key per material or mesh)."""
+    import trimesh
+
+    path = Path(path)
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise MeshImportError(
+            f"{path}: unsupported mesh format {path.suffix!r} (whgen reads {', '.join(FORMATS)})"
+        )
+    if not path.is_file():
+        raise MeshImportError(f"{path}: no such file")
+    try:
+        if fmt == "ply":
+            mesh = trimesh.load(path, file_type="ply", process=False, force="mesh")
+            ids = _ply_face_property(mesh, "material_id")
+            v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+            if ids is None:
+                return LoadedMesh(v, f, np.zeros(len(f), np.int64), (None,), fmt)
+            ids = np.asarray(ids).reshape(len(f), -1)[:, 0].astype(np.int64)
+            uniq, inverse = np.unique(ids, return_inverse=True)
+            return LoadedMesh(v, f, inverse, tuple(str(int(u)) for u in uniq), fmt)
+        scene = trimesh.load(path, file_type=fmt, process=False, force="scene",
+                             **({"group_material": True} if fmt == "obj" else {}))  # fmt: skip
+    except MeshImportError:
+        raise
+    except Exception as err:  # trimesh raises many types on malformed files
+        raise MeshImportError(f"{path}: cannot read as {fmt.upper()} ({err})") from None
+    vs, fs, ks, keys = [], [], [], []
+    offset = 0
+    for node in scene.graph.nodes_geometry:
+        transform, geom_name = scene.graph[node]
+        geom = scene.geometry[geom_name]
+        if not hasattr(geom, "faces") or len(geom.faces) == 0:
+            continue  # point clouds and paths carry no surfaces
+        material = getattr(getattr(geom, "visual", None), "material", None)
+        key = getattr(material, "name", None) or str(geom_name)
+        if key not in keys:
+            keys.append(key)
+        v = np.asarray(geom.vertices, float)
+        v = v @ np.asarray(transform)[:3, :3].T + np.asarray(transform)[:3, 3]
+        vs.append(v)
+        fs.append(np.asarray(geom.faces, np.int64) + offset)
+        ks.append(np.full(len(geom.faces), keys.index(key), np.int64))
+        offset += len(v)
+    if not fs:
+        return LoadedMesh(
+            np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64), (), fmt
+        )
+    return LoadedMesh(np.concatenate(vs), np.concatenate(fs), np.concatenate(ks), tuple(keys), fmt)
+
+
+def _ply_face_property(mesh, name):
+    """A per-face property of a PLY file as trimesh read it (None if absent)."""
+    data = mesh.metadata.get("_ply_raw", {}).get("face", {}).get("data")
+    if data is None:
+        return None
+    names = data.dtype.names if hasattr(data, "dtype") else tuple(data)
+    return data[name] if names and name in names else None
+
+
+def orient(vertices, up: str, scale: float) -> np.ndarray:
+    """(nv, 3) float64, metres: ``vertices`` rotated so that ``up`` becomes +z (a proper
+    rotation, so winding is kept) and multiplied by ``scale``."""
+    rot = np.asarray(UP_ROTATIONS[up], dtype=np.float64)
+    return (np.asarray(vertices, dtype=np.float64) @ rot.T) * float(scale)
+
+
+def check_mesh(path, vertices, faces, max_faces: int) -> None:
+    """Refuse empty, non-finite, over-large or implausibly sized meshes, naming the file and
+    the likely fix."""
+    if len(faces) == 0:
+        raise MeshImportError(f"{path}: the mesh has no triangles")
+    if len(faces) > max_faces:
+        raise MeshImportError(
+            f"{path}: {len(faces):,} triangles, more than the limit of {max_faces:,}; "
+            "decimate the mesh first or raise --max-faces"
+        )
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        raise MeshImportError(f"{path}: {int(bad.sum())} vertices are NaN or infinite")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise MeshImportError(f"{path}: faces index vertices that do not exist")
+    used = vertices[np.unique(faces)]
+    span = used.max(axis=0) - used.min(axis=0)
+    plan = float(max(span[0], span[1]))
+    hint = "; is --scale right (0.001 for millimetres, 0.01 for centimetres)?"
+    if plan > MAX_SPAN_M:
+        raise MeshImportError(
+            f"{path}: the mesh spans {plan:,.0f} m in plan, too large for a building{hint}"
+        )
+    if plan < MIN_SPAN_M:
+        raise MeshImportError(f"{path}: the mesh spans only {plan:.3g} m in plan{hint}")
+    if span[2] > MAX_HEIGHT_M:
+        raise MeshImportError(f"{path}: the mesh is {span[2]:,.0f} m tall{hint} Is --up right?")
+    if span[2] <= 0:
+        raise MeshImportError(f"{path}: the mesh is flat (no height); is --up right?")
+    if span[2] > 2 * plan:
+        raise MeshImportError(
+            f"{path}: the mesh is {span[2]:.3g} m tall but only {plan:.3g} m wide; "
+            "is --up right (glTF files are usually --up y)?"
+        )
