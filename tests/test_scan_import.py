@@ -269,16 +269,22 @@ def test_bad_meshes_are_refused_with_one_message(tmp_path, make, message):
 
 @pytest.mark.parametrize(
     ("text", "message"),
-    [
+    ids=["unknown", "thickness", "not-a-name", "list", "bad-json", "too-many", "too-deep"],
+    argvalues=[
         ('{"0": "wod"}', "unknown material 'wod'"),
         ('{"1": {"material": "wood", "thickness_m": -1}}', "thickness_m: must be in (0, 5]"),
         ('{"1": 3}', "must be a material name"),
         ("[1, 2]", "must be a mapping"),
         ("{not json", "not valid JSON or YAML"),
+        (
+            "{" + ", ".join(f'"{i}": "concrete"' for i in range(10_001)) + "}",
+            "more than 10000 material",
+        ),
+        ("a: [" + "[" * 2000 + "]" * 2000 + "]", "not valid JSON or YAML"),
     ],
 )
 def test_bad_material_files_name_the_key(scan_ply, tmp_path, text, message):
-    mats = tmp_path / "m.json"
+    mats = tmp_path / ("m.yaml" if text.startswith("a:") else "m.json")
     mats.write_text(text)
     r = CliRunner().invoke(main, ["import", str(scan_ply), "--out", str(tmp_path / "o"),
                                   "--materials", str(mats)])  # fmt: skip

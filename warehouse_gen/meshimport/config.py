@@ -10,6 +10,9 @@ from typing import Literal
 from warehouse_gen.configbase import Config, ConfigError
 from warehouse_gen.scene import MATERIALS
 
+#: A ``--materials`` file may map at most this many keys.
+MAX_MATERIAL_KEYS = 10_000
+
 
 @dataclass(frozen=True)
 class MaterialEntry(Config):
@@ -92,6 +95,8 @@ def read_material_map(path) -> dict[str, MaterialEntry]:
         raise ConfigError([(str(path), f"not valid JSON or YAML ({err})")]) from None
     if not isinstance(data, dict):
         raise ConfigError([(str(path), "must be a mapping of material key -> material")])
+    if len(data) > MAX_MATERIAL_KEYS:
+        raise ConfigError([(str(path), f"more than {MAX_MATERIAL_KEYS} material keys")])
     out, problems = {}, []
     for key, value in data.items():
         where = f"{path}: {key}"
