@@ -181,6 +181,10 @@ def test_obj_groups_map_by_name_with_a_default(tmp_path):
     assert report.materials["steel"] == (24, "metal")
     assert report.materials["panel"] == (2, "plasterboard (default)")
     assert report.solids == 2
+    # without its .mtl file the groups keep their usemtl names
+    (tmp_path / "scan.mtl").unlink()
+    _, report = import_mesh(tmp_path / "scan.obj", tmp_path / "ds2", cfg)
+    assert report.materials["steel"] == (24, "metal") and "shell" in report.materials
 
 
 def test_a_watertight_room_shell_is_walls_not_an_obstacle(tmp_path):

@@ -61,8 +61,8 @@ def load_mesh_file(path) -> LoadedMesh:
             ids = np.asarray(ids).reshape(len(f), -1)[:, 0].astype(np.int64)
             uniq, inverse = np.unique(ids, return_inverse=True)
             return LoadedMesh(v, f, inverse, tuple(str(int(u)) for u in uniq), fmt)
-        scene = trimesh.load(path, file_type=fmt, process=False, force="scene",
-                             **({"group_material": True} if fmt == "obj" else {}))  # fmt: skip
+        extra = {"group_material": True, "resolver": _obj_resolver(path)} if fmt == "obj" else {}
+        scene = trimesh.load(path, file_type=fmt, process=False, force="scene", **extra)
     except MeshImportError:
         raise
     except Exception as err:  # trimesh raises many types on malformed files
@@ -89,6 +89,28 @@ def load_mesh_file(path) -> LoadedMesh:
             np.zeros((0, 3)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64), (), fmt
         )
     return LoadedMesh(np.concatenate(vs), np.concatenate(fs), np.concatenate(ks), tuple(keys), fmt)
+
+
+def _obj_resolver(path: Path):
+    """A resolver for trimesh's OBJ reader that stands in for a missing ``.mtl`` file with one
+    naming every ``usemtl`` material, so the groups keep their names (trimesh drops them
+    otherwise)."""
+    import re
+
+    from trimesh.resolvers import FilePathResolver
+
+    text = path.read_text(encoding="utf-8", errors="replace")
+    names = list(dict.fromkeys(re.findall(r"^\s*usemtl\s+(\S+)", text, re.MULTILINE)))
+    stand_in = "".join(f"newmtl {n}\nKd 0.5 0.5 0.5\n" for n in names).encode()
+
+    class _Resolver(FilePathResolver):
+        def get(self, name):
+            try:
+                return super().get(name)
+            except Exception:  # the .mtl is missing or unreadable
+                return stand_in
+
+    return _Resolver(str(path))
 
 
 def _ply_face_property(mesh, name):
