@@ -157,23 +157,10 @@ class LabelScene:
         first = np.argmax(crosses, axis=1)
         last = 2 - np.argmax(crosses[:, ::-1], axis=1)
         idx = np.arange(len(tri))
-        p, q = pts[idx, first, :2], pts[idx, last, :2]
-        steps = np.ceil(np.linalg.norm(q - p, axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
-        seg = np.repeat(idx, steps)
-        u = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
-            np.maximum(steps - 1, 1), steps
+        cells, _ = _plan_cells(
+            _sample_segments(pts[idx, first], pts[idx, last], grid), grid, self.bounds_m
         )
-        u = np.clip(
-            u, 1e-9, 1 - 1e-9
-        )  # an end on a cell border belongs to the cell it reaches into
-        xy = p[seg] + u[:, None] * (q - p)[seg]
-        if self.bounds_m is not None:
-            lo, hi = (np.asarray(b, dtype=np.float64)[:2] for b in self.bounds_m)
-            xy = xy[((xy > lo) & (xy < hi)).all(axis=1)]
-        col = np.floor((xy[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
-        row = np.floor((xy[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
-        ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
-        out[row[ok], col[ok]] = True
+        out.ravel()[cells] = True
         return out
 
     def vertical_sheet_heights(self, grid: GridSpec) -> np.ndarray:
@@ -205,24 +192,35 @@ def edge_height_map(triangles, grid: GridSpec, bounds_m=None) -> np.ndarray:
     tri = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 3)
     if not len(tri):
         return out
-    a = tri.reshape(-1, 3)
-    b = tri[:, [1, 2, 0]].reshape(-1, 3)
+    p = _sample_segments(tri.reshape(-1, 3), tri[:, [1, 2, 0]].reshape(-1, 3), grid)
+    cells, p = _plan_cells(p, grid, bounds_m)
+    np.maximum.at(out.ravel(), cells, p[:, 2])
+    return out
+
+
+def _sample_segments(a, b, grid: GridSpec) -> np.ndarray:
+    """(m, 3) points along the segments ``a[i] -> b[i]`` ((n, 3) each), at most a quarter cell
+    apart in x-y, ends included (nudged 1e-9 of the way in, so that an end on a cell border
+    belongs to the cell the segment reaches into)."""
     steps = np.ceil(np.linalg.norm((b - a)[:, :2], axis=1) / (grid.cell_size_m / 4)).astype(int) + 1
-    edge = np.repeat(np.arange(len(a)), steps)
+    seg = np.repeat(np.arange(len(a)), steps)
     t = (np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(
         np.maximum(steps - 1, 1), steps
     )
-    t = np.clip(t, 1e-9, 1 - 1e-9)  # an end on a cell border belongs to the cell it reaches into
-    p = a[edge] + t[:, None] * (b - a)[edge]
+    t = np.clip(t, 1e-9, 1 - 1e-9)
+    return a[seg] + t[:, None] * (b - a)[seg]
+
+
+def _plan_cells(points, grid: GridSpec, bounds_m=None):
+    """Flat cell index (row-major) of the ``(m, 3)`` points on the grid, and those points;
+    points off the grid, or not strictly inside the x-y rectangle of ``bounds_m``, are dropped."""
     if bounds_m is not None:
         lo, hi = (np.asarray(v, dtype=np.float64)[:2] for v in bounds_m)
-        p = p[((p[:, :2] > lo) & (p[:, :2] < hi)).all(axis=1)]
-    col = np.floor((p[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
-    row = np.floor((p[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
+        points = points[((points[:, :2] > lo) & (points[:, :2] < hi)).all(axis=1)]
+    col = np.floor((points[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
+    row = np.floor((points[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
     ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
-    flat = out.ravel()
-    np.maximum.at(flat, row[ok] * grid.nx + col[ok], p[ok, 2])
-    return flat.reshape(grid.shape)
+    return row[ok] * grid.nx + col[ok], points[ok]
 
 
 def vertical_triangles(mesh: TriangleMesh) -> np.ndarray:
