@@ -133,8 +133,8 @@ class LabelScene:
         return hits.hit & exiting & solid_ok
 
     def sheet_cells(self, grid: GridSpec, height_m: float) -> np.ndarray:
-        """(ny, nx) bool: cells an open sheet (``solid == -1``) crosses at ``height_m``, strictly
-        inside ``bounds_m`` (a sheet wall is a thin obstacle in a horizontal slice; the room's
+        """(ny, nx) bool: cells an open sheet (``solid == -1``) crosses at ``height_m``, inside
+        ``bounds_m`` (a sheet wall is a thin obstacle in a horizontal slice; the room's
         own walls on the bounds are not). Each triangle's cut with the plane is sampled at a
         quarter cell."""
         out = np.zeros(grid.shape, dtype=bool)
@@ -213,10 +213,13 @@ def _sample_segments(a, b, grid: GridSpec) -> np.ndarray:
 
 def _plan_cells(points, grid: GridSpec, bounds_m=None):
     """Flat cell index (row-major) of the ``(m, 3)`` points on the grid, and those points;
-    points off the grid, or not strictly inside the x-y rectangle of ``bounds_m``, are dropped."""
+    points off the grid, or not more than :data:`PLANE_TOL_M` inside the x-y rectangle of
+    ``bounds_m``, are dropped (the room's own walls lie on the bounds up to float32 rounding of
+    their vertices, and must not count as interior sheets)."""
     if bounds_m is not None:
         lo, hi = (np.asarray(v, dtype=np.float64)[:2] for v in bounds_m)
-        points = points[((points[:, :2] > lo) & (points[:, :2] < hi)).all(axis=1)]
+        inside = (points[:, :2] > lo + PLANE_TOL_M) & (points[:, :2] < hi - PLANE_TOL_M)
+        points = points[inside.all(axis=1)]
     col = np.floor((points[:, 0] - grid.x_min_m) / grid.cell_size_m).astype(np.int64)
     row = np.floor((points[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
     ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)

@@ -347,3 +347,23 @@ def test_a_damaged_surface_in_a_shard_is_named(scan_ply, tmp_path):
         read_scenes(shard)
     problems = verify_dataset(out)["problems"]
     assert any("geometry/surface" in p for p in problems) and any("sha256" in p for p in problems)
+
+
+def test_room_walls_stay_walls_whatever_the_float32_rounding(tmp_path):
+    """Scans far from the origin: after placement the walls' float32 vertices can land a hair
+    inside the room bounds. They must not become interior sheets (an obstacle column in the heat
+    slice, a wall in every edge cell of the diffraction profile)."""
+    from raytrace import GridSpec
+
+    for k in range(20):
+        v, f, ids = scan_mesh(scale=1 + 0.0137 * k)
+        v = v + [123.4567 + k * 1.111, 7.891 + k * 0.37, 0.0]
+        out = tmp_path / f"ds{k}"
+        manifest, _ = import_mesh(write_ply(tmp_path / f"s{k}.ply", v, f, ids), out,
+                                  ImportConfig(resolution=32))  # fmt: skip
+        ls = label_scene(read_scenes(out / "train-00000-of-00001.h5")[0])
+        grid = GridSpec.from_attrs(manifest["grid"])
+        cells, tops = ls.sheet_cells(grid, 1.0), np.isfinite(ls.vertical_sheet_heights(grid))
+        for a in (cells, tops):
+            assert not (a[:, 0].any() or a[:, -1].any() or a[0].any() or a[-1].any()), k
+        assert cells.any() and tops.any()  # the partition is still seen
