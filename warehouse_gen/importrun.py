@@ -9,7 +9,7 @@ from raytrace import GridSpec
 from . import __version__
 from .config import StorageConfig
 from .depth import render_depth
-from .manifest import JOURNAL, MANIFEST, config_digest, write_json_atomic
+from .manifest import JOURNAL, MANIFEST, build_manifest, config_digest, write_json_atomic
 from .meshimport import ImportConfig, build_surface
 from .pipeline import DEPTH_UNITS, claim_output
 from .seeding import sample_seed
@@ -69,26 +69,16 @@ def import_mesh(
     shard = out / name
     write_scene_shard(shard, depth, meta, [scene], attrs, StorageConfig())
     record = ShardRecord(name, "train", 1, 0, shard.stat().st_size, sha256_file(shard))
-    manifest = {
-        "schema_version": SCHEMA_VERSION,
-        "whgen_version": __version__,
-        "kind": "whgen-scenes",
-        "source": "import",
-        "preset": "",
-        "root_seed": config.seed,
-        "config": resolved,
-        "config_sha256": digest,
-        "grid": grid.to_attrs(),
-        "room_size_m": list(scene.room_size_m),
-        "import_offset_m": list(placement.offset_m),
-        "areas_m": {},
-        "depth_dtype": config.depth_dtype,
-        "frames_per_sequence": 1,
-        "n_samples": 1,
-        "splits": {"train": {"samples": 1, "sequences": 1, "shards": 1}},
-        "shards": [record.to_dict()],
-        "labels": {},
-    }
+    manifest = build_manifest(
+        attrs,
+        [record],
+        depth_dtype=config.depth_dtype,
+        frames_per_sequence=1,
+        n_samples=1,
+        splits={"train": {"samples": 1, "sequences": 1, "shards": 1}},
+        source="import",
+        import_offset_m=attrs["import_offset_m"],
+    )
     write_json_atomic(out / MANIFEST, manifest)
     (out / JOURNAL).unlink(missing_ok=True)
     return manifest, report

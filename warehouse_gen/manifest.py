@@ -22,6 +22,32 @@ def config_digest(config_dict: dict) -> str:
     return hashlib.sha256(json.dumps(config_dict, sort_keys=True).encode()).hexdigest()
 
 
+def build_manifest(attrs: dict, records, *, depth_dtype: str, frames_per_sequence: int,
+                   n_samples: int, splits: dict, **extra) -> dict:  # fmt: skip
+    """The manifest of a scene dataset from the attributes written into its shards
+    (:func:`warehouse_gen.pipeline.dataset_attrs` or an import's) and its shard records;
+    ``extra`` keys (an import's ``source``, ``import_offset_m``) are added as they are."""
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "whgen_version": attrs["whgen_version"],
+        "kind": "whgen-scenes",
+        "preset": attrs["preset"],
+        "root_seed": attrs["root_seed"],
+        "config": attrs["config_json"],
+        "config_sha256": attrs["config_sha256"],
+        "grid": attrs["grid_json"],
+        "room_size_m": attrs["room_size_m"],
+        "areas_m": attrs["areas_m_json"],
+        "depth_dtype": depth_dtype,
+        "frames_per_sequence": frames_per_sequence,
+        "n_samples": n_samples,
+        "splits": splits,
+        "shards": [r.to_dict() for r in records],
+        "labels": {},
+        **extra,
+    }
+
+
 def write_json_atomic(path, data) -> None:
     """Canonical JSON (sorted keys, indent 1) written atomically (see :func:`write_bytes_atomic`)."""
     write_bytes_atomic(path, (json.dumps(data, indent=1, sort_keys=True) + "\n").encode("utf-8"))

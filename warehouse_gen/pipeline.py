@@ -23,6 +23,7 @@ from .manifest import (
     JOURNAL,
     MANIFEST,
     append_journal,
+    build_manifest,
     config_digest,
     read_journal,
     write_json_atomic,
@@ -221,21 +222,11 @@ def _manifest(config: DatasetConfig, attrs: dict, records: list[ShardRecord]) ->
             "sequences": n // config.sequences.frames,
             "shards": sum(1 for r in records if r.split == split),
         }
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "whgen_version": attrs["whgen_version"],
-        "kind": "whgen-scenes",
-        "preset": attrs["preset"],
-        "root_seed": config.seed,
-        "config": attrs["config_json"],
-        "config_sha256": attrs["config_sha256"],
-        "grid": attrs["grid_json"],
-        "room_size_m": attrs["room_size_m"],
-        "areas_m": attrs["areas_m_json"],
-        "depth_dtype": config.render.dtype,
-        "frames_per_sequence": config.sequences.frames,
-        "n_samples": config.n_samples,
-        "splits": splits,
-        "shards": [r.to_dict() for r in records],
-        "labels": {},
-    }
+    return build_manifest(
+        attrs,
+        records,
+        depth_dtype=config.render.dtype,
+        frames_per_sequence=config.sequences.frames,
+        n_samples=config.n_samples,
+        splits=splits,
+    )
