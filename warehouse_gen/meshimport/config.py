@@ -91,7 +91,7 @@ def read_material_map(path) -> dict[str, MaterialEntry]:
             import yaml
 
             data = yaml.safe_load(text)
-    except (ValueError, Exception) as err:  # json.JSONDecodeError, yaml.YAMLError
+    except Exception as err:  # json.JSONDecodeError, yaml.YAMLError, RecursionError
         raise ConfigError([(str(path), f"not valid JSON or YAML ({err})")]) from None
     if not isinstance(data, dict):
         raise ConfigError([(str(path), "must be a mapping of material key -> material")])

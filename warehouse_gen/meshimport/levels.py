@@ -72,12 +72,12 @@ def classify_and_place(vertices, faces, solid, config: ImportConfig):
     preferring triangles that face up (the top of a floor slab, not its underside); it moves to
     z = 0, the plan's lower corner to x = y = 0. The ceiling is ``ceiling_m`` above the floor,
     else the highest such level at least 2 m above the floor, preferring triangles that face
-    down (else none). Every
-    sheet triangle at or above the ceiling level, and every solid wholly above it, is
-    ``ceiling`` (kept for the labels, left out of the depth map). Sheet triangles (``solid == -1``) that are horizontal within
-    ``plane_tolerance_m`` of the floor or ceiling, or vertical within it of the plan bounds,
-    are ``floor``, ``ceiling`` or ``wall`` and are flattened onto that plane, so that the room's
-    planes and the mesh agree; closed solids are never moved.
+    down (else none). Every sheet triangle at or above the ceiling level, and every solid
+    wholly above it, is ``ceiling`` (kept for the labels, left out of the depth map). Sheet
+    triangles (``solid == -1``) that are horizontal within ``plane_tolerance_m`` of the floor
+    or ceiling, or vertical within it of the plan bounds, are ``floor``, ``ceiling`` or
+    ``wall`` and are flattened onto that plane, so that the room's planes and the mesh agree;
+    closed solids are never moved.
     """
     tol = config.plane_tolerance_m
     v = np.array(vertices, dtype=np.float64)
@@ -99,13 +99,13 @@ def classify_and_place(vertices, faces, solid, config: ImportConfig):
             z for z in levels(+1) if z >= floor_z + 2.0
         ]
         ceil_z, ceiling_found = (max(high), True) if high else (float(hi[2]), False)
-    tri_z = v[faces][:, :, 2]
+    tri = v[faces]  # before any flattening: the tests below read the mesh as given
     kind = np.full(len(faces), KINDS["scanned"], np.uint8)
+    solid = np.asarray(solid)
     sheet = solid < 0
     floor = sheet & horizontal & (np.abs(zc - floor_z) < tol) & bool(floors)
     # A solid is ceiling only as a whole (a ceiling slab), not a wall reaching up to it.
-    solid = np.asarray(solid)
-    low = tri_z.min(axis=1)
+    low = tri[:, :, 2].min(axis=1)
     if (solid >= 0).any():
         solid_low = np.full(int(solid.max()) + 1, np.inf)
         np.minimum.at(solid_low, solid[solid >= 0], low[solid >= 0])
@@ -115,7 +115,7 @@ def classify_and_place(vertices, faces, solid, config: ImportConfig):
     vertical = nz < VERTICAL_COS
     for axis in (0, 1):
         for bound in (lo[axis], hi[axis]):
-            near = (np.abs(v[faces][:, :, axis] - bound) < tol).all(axis=1)
+            near = (np.abs(tri[:, :, axis] - bound) < tol).all(axis=1)
             on = sheet & vertical & near & ~ceiling
             kind[on] = KINDS["wall"]
             v[np.unique(faces[on]), axis] = bound

@@ -39,8 +39,8 @@ class LoadedMesh:
 
 
 def load_mesh_file(path) -> LoadedMesh:
-    """Read PLY (face property ``material_id``), OBJ (``usemtl`` groups; keep the .mtl next to
-    it for their names) or GLB/glTF (one key per material or mesh)."""
+    """Read PLY (face property ``material_id``), OBJ (``usemtl`` groups, named also without
+    their .mtl file) or GLB/glTF (one key per material or mesh)."""
     import trimesh
 
     path = Path(path)

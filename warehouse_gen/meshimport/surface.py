@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from warehouse_gen.errors import MeshImportError
-from warehouse_gen.scene import KINDS, MATERIALS, Scene, SurfaceMesh
+from warehouse_gen.scene import KIND_NAMES, MATERIALS, Scene, SurfaceMesh
 
 from .config import ImportConfig
 from .levels import Placement, classify_and_place
@@ -103,14 +103,13 @@ def build_surface(path, config: ImportConfig, on_stage=None):
     surface = SurfaceMesh(placed, faces, material, kind, solid, thickness)
     scene = Scene(np.zeros((0, 2, 3), np.float32), np.zeros(0, np.uint8), np.zeros(0, np.uint8),
                   placement.size_m, surface)  # fmt: skip
-    names = {v: k for k, v in KINDS.items()}
     report = ImportReport(
         source=str(path),
         faces=int(len(faces)),
         dropped_degenerate=int((~keep).sum()),
         solids=int(solid.max(initial=-1)) + 1,
         sheet_faces=int((solid < 0).sum()),
-        kinds={names[int(k)]: int((kind == k).sum()) for k in np.unique(kind)},
+        kinds={KIND_NAMES[int(k)]: int((kind == k).sum()) for k in np.unique(kind)},
         materials=mat_report,
         unused_keys=unused,
         placement=placement,
