@@ -14,10 +14,10 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .errors import DatasetExistsError, WhgenError
+from .errors import WhgenError
 from .meshing import scene_kinds, scene_to_mesh
 from .scene import MATERIAL_NAMES, Scene
-from .storage import write_bytes_atomic
+from .storage import check_output_file, write_bytes_atomic
 
 FORMATS = ("glb", "obj", "ply", "mitsuba")
 
@@ -40,19 +40,13 @@ COLORS = {
 
 def read_sample_scene(directory, index: int) -> tuple[Scene, dict]:
     """The stored :class:`Scene` of global sample ``index`` of a dataset, and its manifest."""
-    from .manifest import read_manifest
+    from .manifest import locate_sample, read_manifest
     from .storage import read_scenes
 
     directory = Path(directory)
     manifest = read_manifest(directory)
-    n = int(manifest.get("n_samples", 0))
-    if not 0 <= index < n:
-        raise WhgenError(f"{directory}: sample index {index} out of range (dataset has {n})")
-    for rec in manifest["shards"]:
-        first = int(rec.get("first_sample", 0))
-        if first <= index < first + int(rec["samples"]):
-            return read_scenes(directory / rec["file"], [index - first])[0], manifest
-    raise WhgenError(f"{directory}: no shard holds sample {index}")
+    rec, local = locate_sample(manifest, index, directory)
+    return read_scenes(directory / rec["file"], [local])[0], manifest
 
 
 def material_groups(scene: Scene):
@@ -77,13 +71,6 @@ def sheet_thickness_by_material(scene: Scene) -> dict[str, float]:
             sel = surf.material == mid
             out[MATERIAL_NAMES[int(mid)]] = float(np.median(surf.sheet_thickness_m[sel]))
     return out
-
-
-def _check_target(path: Path, overwrite: bool) -> None:
-    if path.exists() and not overwrite:
-        raise DatasetExistsError(f"{path}: exists; pass --overwrite to replace it")
-    if not path.parent.is_dir():
-        raise WhgenError(f"{path.parent}: no such directory")
 
 
 def _glb(scene: Scene) -> bytes:
@@ -157,7 +144,7 @@ def _mitsuba(scene: Scene, xml_path: Path, frequency_hz: float, overwrite: bool)
     bsdfs, shapes, written = [], [], []
     for name, v, f in material_groups(scene):
         ply = mesh_dir / f"{xml_path.stem}-{name}.ply"
-        _check_target(ply, overwrite)
+        check_output_file(ply, overwrite)
         write_bytes_atomic(ply, _plain_ply(v, f))
         written.append(ply)
         bsdfs.append(mitsuba_bsdf(name, thickness[name], frequency_hz))
@@ -186,7 +173,7 @@ def export_scene(
     if format not in FORMATS:
         raise WhgenError(f"unknown export format {format!r} (choose from {', '.join(FORMATS)})")
     path = Path(path)
-    _check_target(path, overwrite)
+    check_output_file(path, overwrite)
     if format == "glb":
         write_bytes_atomic(path, _glb(scene))
         return [path]
@@ -195,7 +182,7 @@ def export_scene(
         return [path]
     if format == "obj":
         mtl = path.with_suffix(".mtl")
-        _check_target(mtl, overwrite)
+        check_output_file(mtl, overwrite)
         obj_bytes, mtl_bytes = _obj(scene, mtl.name)
         write_bytes_atomic(mtl, mtl_bytes)
         write_bytes_atomic(path, obj_bytes)

@@ -22,6 +22,21 @@ def config_digest(config_dict: dict) -> str:
     return hashlib.sha256(json.dumps(config_dict, sort_keys=True).encode()).hexdigest()
 
 
+def locate_sample(manifest: dict, index: int, where) -> tuple[dict, int]:
+    """The shard record holding global sample ``index`` and the sample's position in it;
+    :class:`~warehouse_gen.errors.WhgenError` naming ``where`` if there is none."""
+    from .errors import WhgenError
+
+    n = int(manifest.get("n_samples", 0))
+    if not 0 <= index < n:
+        raise WhgenError(f"{where}: sample index {index} out of range (dataset has {n})")
+    for rec in manifest["shards"]:
+        first = int(rec.get("first_sample", 0))
+        if first <= index < first + int(rec["samples"]):
+            return rec, index - first
+    raise WhgenError(f"{where}: no shard holds sample {index}")
+
+
 def build_manifest(attrs: dict, records, *, depth_dtype: str, frames_per_sequence: int,
                    n_samples: int, splits: dict, **extra) -> dict:  # fmt: skip
     """The manifest of a scene dataset from the attributes written into its shards

@@ -17,7 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DatasetExistsError, WhgenError
+from .errors import WhgenError
+from .manifest import locate_sample
+from .storage import check_output_file
 
 #: What each label kind shows: (field, colour-bar title, colour map).
 SHOWN = {
@@ -56,13 +58,7 @@ class _Dataset:
         self.labels = self.m.get("labels", {})
 
     def _locate(self, index):
-        if not 0 <= index < self.n:
-            raise WhgenError(f"{self.root}: sample index {index} out of range (has {self.n})")
-        for rec in self.m["shards"]:
-            first = int(rec.get("first_sample", 0))
-            if first <= index < first + int(rec["samples"]):
-                return rec, index - first
-        raise WhgenError(f"{self.root}: no shard holds sample {index}")
+        return locate_sample(self.m, index, self.root)
 
     def _read(self, rel, names, local):
         import h5py
@@ -101,9 +97,7 @@ class _Dataset:
 
 
 def _check_out(out, overwrite):
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise DatasetExistsError(f"{out}: exists; pass --overwrite to replace it")
+    out = check_output_file(out, overwrite)
     if out.suffix.lower() != ".png":
         raise WhgenError(f"{out}: pictures are written as .png")
     return out

@@ -77,6 +77,19 @@ def shard_name(split: str, index: int, count: int) -> str:
     return f"{split}-{index:05d}-of-{count:05d}.h5"
 
 
+def check_output_file(path, overwrite: bool) -> Path:
+    """Refuse to replace an existing file unless ``overwrite``, or to write into a missing
+    directory; returns ``path`` as a :class:`Path`."""
+    from .errors import DatasetExistsError, WhgenError
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise DatasetExistsError(f"{path}: exists; pass --overwrite to replace it")
+    if not path.parent.is_dir():
+        raise WhgenError(f"{path.parent}: no such directory")
+    return path
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` via ``path.tmp``, fsync, rename: readers see the old file or
     the new one, never a part."""
