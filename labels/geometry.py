@@ -166,7 +166,10 @@ class LabelScene:
     def vertical_sheet_heights(self, grid: GridSpec) -> np.ndarray:
         """(ny, nx) float64, metres: top of the vertical open sheets (not ``overhead``) in each
         cell strictly inside the bounds, -inf elsewhere: obstacles a downward ray cannot see."""
-        sel = (self.mesh.solid < 0) & vertical_triangles(self.mesh)
+        sheet = self.mesh.solid < 0
+        if not sheet.any():  # generated scenes: closed solids only
+            return np.full(grid.shape, -np.inf)
+        sel = sheet & vertical_triangles(self.mesh)
         if self.overhead is not None:
             sel &= ~np.asarray(self.overhead, dtype=bool)
         return edge_height_map(self.mesh.triangles()[sel], grid, self.bounds_m)
