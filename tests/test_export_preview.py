@@ -194,8 +194,11 @@ def test_preview_of_one_sample(labelled, tmp_path):
     r = run("preview", labelled, "--index", 4, "--out", out)
     assert r.exit_code == 0, r.output
     img, rgb = png(out)
-    assert img.format == "PNG" and img.width == 4 * 420 and img.height == 380  # depth + 3 labels
+    # depth + 3 labels on top; below, the radio set's 7 channel maps (3.6 in each)
+    assert img.format == "PNG" and img.width == 7 * 360 and img.height == 2 * 380
     assert len(np.unique(rgb.reshape(-1, 3), axis=0)) >= MIN_COLOURS
+    channel_row = rgb[380:]
+    assert len(np.unique(channel_row.reshape(-1, 3), axis=0)) >= MIN_COLOURS
     grey = np.array([0xBD, 0xBD, 0xBD])
     assert (np.abs(rgb.astype(int) - grey).sum(axis=2) == 0).sum() > 50  # invalid cells shown
     assert run("preview", labelled, "--index", 4, "--out", out).exit_code == 1  # no overwrite
@@ -218,5 +221,6 @@ def test_info_plots_histograms_and_path_loss(labelled, tmp_path):
     r = run("info", labelled, "--plots", out)
     assert r.exit_code == 0 and "wrote" in r.output
     img, rgb = png(out)
-    assert img.width == 1200 and img.height == 2 * 330  # depth + 3 histograms + path loss
+    # depth, 3 label histograms, path loss, delay spread, angular spread and K-factor
+    assert img.width == 1200 and img.height == 3 * 330
     assert len(np.unique(rgb.reshape(-1, 3), axis=0)) >= MIN_COLOURS

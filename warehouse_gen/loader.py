@@ -10,7 +10,9 @@ Views (``task``):
   ``target`` = the next frame ``(ny, nx)``; windows never cross a sequence boundary.
 - ``"stage2"``: ``depth`` = the frame ``(ny, nx)`` (by default; with ``window`` = k, the k
   frames ending at it), ``target`` = a label map of label set ``label`` (its default map: ``rqmap``,
-  ``illuminance_norm`` or ``temperature_norm``, or ``target_field``) and ``valid`` its mask.
+  ``illuminance_norm`` or ``temperature_norm``, or ``target_field``, any map the set holds, e.g.
+  ``delay_spread_s``) and ``valid`` its mask (valid cells where the map is finite; NaN
+  targets read as 0).
 - ``"depth"``: single frames.
 
 Every item also holds ``sample_index``, ``sequence_id`` and ``frame_index`` (of the target).
@@ -25,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .store import DEFAULT_TARGET, MANIFEST, file_matches
+from .store import DEFAULT_TARGET, LABEL_FIELDS, MANIFEST, file_matches
 from .text import plural
 
 TASKS = ("stage1", "stage2", "depth")
@@ -147,6 +149,12 @@ class WhgenDataset:
                 f"(their scene shards were rebuilt); run `whgen label {self.root}`"
             )
         field = target_field or DEFAULT_TARGET.get(entry.get("kind"))
+        # the set's maps and units (sets labelled before they were listed: the kind's own)
+        maps = entry.get("maps") or LABEL_FIELDS.get(entry.get("kind"), {})
+        if field not in maps:
+            raise DatasetError(
+                f"{self.root}: label set {label!r} has no map {field!r} (has: {', '.join(maps)})"
+            )
         self.label, self.target_field = label, field
         self._label_files = {r["scene_file"]: r for r in entry.get("shards", [])}
 
@@ -254,10 +262,10 @@ class WhgenDataset:
             lrec = self._label_files.get(rec["file"])
             if lrec is None:
                 raise DatasetStateError(f"label set {self.label!r} has no shard for {rec['file']}")
-            out["target"] = np.nan_to_num(self._read(lrec, self.target_field, local)).astype(
-                self.dtype
-            )
-            out["valid"] = self._read(lrec, "valid", local).astype(bool)
+            target = self._read(lrec, self.target_field, local)
+            out["target"] = np.nan_to_num(target).astype(self.dtype)
+            # a channel map is NaN where no power arrives: not a cell to learn or score
+            out["valid"] = self._read(lrec, "valid", local).astype(bool) & np.isfinite(target)
         return out
 
     def area_masks(self) -> dict:

@@ -9,6 +9,7 @@ import click
 
 from warehouse_gen.loader import DatasetError
 from warehouse_gen.store import read_manifest
+from warehouse_gen.train.tasks import TASKS
 
 from .options import BadInput, json_option, translate_errors
 from .progress import stderr_is_terminal
@@ -27,9 +28,10 @@ def _torch():
 
 @click.command()
 @click.argument("directory", type=click.Path(file_okay=False))
-@click.option("--task", type=click.Choice(["stage1", "radio", "light", "heat"]), required=True,
+@click.option("--task", type=click.Choice(list(TASKS)), required=True,
               help="stage1: predict the next depth map from --window past ones "
-                   "(self-supervised); radio, light, heat: depth map -> that label map.")  # fmt: skip
+                   "(self-supervised); radio, light, heat: depth map -> that label map; "
+                   "delay_spread: depth map -> a radio set's RMS delay spread (over 100 ns).")  # fmt: skip
 @click.option("--model", "model_name", type=click.Choice(["vit", "cnn", "mlp"]), required=True,
               help="Backbone of about 0.6 M parameters: ViT encoder, U-Net CNN or patch MLP.")  # fmt: skip
 @click.option(

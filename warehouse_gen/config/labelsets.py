@@ -11,7 +11,8 @@ Every physics setting of a label set *is* a field of those library classes: take
 with its name, type and default (:func:`physics_fields_of`), and range-checked by them (the
 library's problems reported under the label set's key path). A label set adds only where
 things are (named transmitter placements, lights and sources as room fractions) and its kind.
-The maps a label shard of each kind holds are :data:`warehouse_gen.store.LABEL_FIELDS`.
+The maps a label shard of a set holds are its :meth:`LabelSet.fields`
+(:func:`warehouse_gen.store.label_fields`).
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from labels import (
 )
 from labels.radio import RadioConfig, Transmitter, label_radio
 from warehouse_gen.seeding import STREAM_LABEL
+from warehouse_gen.store import label_fields
 
 from .base import Config
 
@@ -117,8 +119,12 @@ class LabelSet(Config):
         """Refuse (``LabelInputError``) a scene this set cannot label, before any work (heat
         sources are checked against the grid with each map)."""
 
+    def fields(self) -> dict:
+        """The maps this set's label shards hold: name -> (dtype, unit)."""
+        return label_fields(self.kind)
+
     def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
-        """The maps of one scene, by the names of ``LABEL_FIELDS[kind]``."""
+        """The maps of one scene, by the names of :meth:`fields`."""
         raise NotImplementedError
 
 
@@ -191,11 +197,15 @@ class RadioLabelConfig(LabelSet):
     def check(self, scene, room_size_m) -> None:
         check_radio_inputs(scene, self.transmitters(room_size_m), self.radio_config())
 
+    def fields(self) -> dict:
+        """The radio maps, and with ``channel`` the channel maps (docs/channel.md)."""
+        return label_fields(self.kind, self.channel)
+
     def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
         r = label_radio(scene, self.transmitters(room_size_m), grid, self.radio_config(),
                         rng=rng, threads=threads)  # fmt: skip
         return {"rss_dbm": r.rss_dbm, "path_gain_db": r.path_gain_db, "rqmap": r.rqmap,
-                "los": r.los, "valid": r.valid}  # fmt: skip
+                "los": r.los, "valid": r.valid, **r.channel}  # fmt: skip
 
 
 #: The paper's four lights along the central corridor (x = 0.5), as room fractions.

@@ -21,7 +21,6 @@ from warehouse_gen.labelscene import label_scene
 from warehouse_gen.seeding import label_rng
 from warehouse_gen.store import (
     JOURNAL,
-    LABEL_FIELDS,
     LABELS_DIR,
     MANIFEST,
     SCHEMA_VERSION,
@@ -30,7 +29,6 @@ from warehouse_gen.store import (
     config_digest,
     file_matches,
     label_file,
-    label_units,
     read_grid_and_index,
     read_journal,
     read_manifest,
@@ -70,7 +68,7 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
     grid_attrs, index = read_grid_and_index(src)
     grid = GridSpec.from_attrs(grid_attrs)
     scenes = read_scenes(src)
-    fields = LABEL_FIELDS[cfg.kind]
+    fields = cfg.fields()
     maps = {k: np.empty((len(scenes),) + grid.shape, dtype) for k, (dtype, _) in fields.items()}
     for j, scene in enumerate(scenes):
         result = cfg.compute(label_scene(scene), grid, scene.room_size_m,
@@ -81,7 +79,7 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
             tick(scene_rec["file"])
     rel = label_file(name, scene_rec["file"])
     path = directory / rel
-    write_label_shard(path, cfg.kind, maps, index,
+    write_label_shard(path, fields, maps, index,
                       dict(attrs, scene_file=scene_rec["file"], scene_sha256=scene_rec["sha256"]),
                       storage)  # fmt: skip
     return LabelRecord(rel, scene_rec["file"], len(scenes), path.stat().st_size,
@@ -205,7 +203,7 @@ def label_dataset(
             "label_settings_json": settings,
             "config_sha256": digest,
             "grid_json": manifest["grid"],
-            "units_json": label_units(cfg.kind),
+            "units_json": {name: unit for name, (_, unit) in cfg.fields().items()},
             **cfg.range_attrs(),
         }
         in_process = runs_in_process(len(todo), workers=workers, backend=backend,
@@ -228,6 +226,7 @@ def label_dataset(
         manifest.setdefault("labels", {})[name] = {
             "kind": cfg.kind,
             "config_sha256": digest,
+            "maps": {field: unit for field, (_, unit) in cfg.fields().items()},
             **settings,
             "shards": [done[r["file"]].to_dict() for r in manifest["shards"]],
         }

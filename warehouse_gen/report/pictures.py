@@ -1,11 +1,13 @@
 """Pictures of a dataset (the one module that uses matplotlib, imported lazily; extra ``[viz]``).
 
 - :func:`preview_sample`: depth and every label map of one sample side by side, in physical
-  units, with transmitters, lights and heat sources marked and the evaluation areas outlined.
+  units, with transmitters, lights and heat sources marked and the evaluation areas outlined;
+  a row of channel maps (ns, degrees, dB) for each radio set that has them.
 - :func:`preview_sequence`: a strip of frames of one sequence over time (depth on top, each
   label set below), like the paper's "Evolution of depth maps" figure.
-- :func:`dataset_plots`: histograms of every label over the dataset and the radio path loss
-  against distance from the transmitter, with the free-space (Friis) line.
+- :func:`dataset_plots`: histograms of every label over the dataset (and of delay spread,
+  angular spread and K-factor), and the radio path loss against distance from the
+  transmitter, with the free-space (Friis) line.
 
 Maps are drawn with ``origin="lower"`` over their grid's extent in metres (row 0 at y_min, the
 dataset card's convention). Invalid cells (inside obstacles, outside the room) are grey.
@@ -22,6 +24,7 @@ from warehouse_gen.store import (
     check_output_file,
     check_shard,
     ensure_parent,
+    entry_has_channel,
     locate_sample,
     read_manifest,
     read_rows,
@@ -33,7 +36,22 @@ SHOWN = {
     "light": ("illuminance_lux", "illuminance [lx]", "magma"),
     "heat": ("temperature_c", "temperature [°C]", "inferno"),
 }
+#: The channel maps of a radio set with ``channel`` (docs/channel.md), as drawn: (field,
+#: factor from the stored unit, colour-bar title, colour map); delays in ns, angles in degrees.
+CHANNEL_SHOWN = (
+    ("toa_s", 1e9, "time of arrival [ns]", "viridis"),
+    ("mean_delay_s", 1e9, "mean delay [ns]", "viridis"),
+    ("delay_spread_s", 1e9, "RMS delay spread [ns]", "plasma"),
+    ("aoa_azimuth_deg", 1.0, "arrival azimuth [deg]", "twilight"),
+    ("aoa_elevation_deg", 1.0, "arrival elevation [deg]", "coolwarm"),
+    ("angular_spread_deg", 1.0, "angular spread [deg]", "cividis"),
+    ("k_factor_db", 1.0, "Rician K-factor [dB]", "RdBu_r"),
+)
+#: Colour ranges fixed by the quantity (the rest follow the data).
+CHANNEL_RANGE = {"aoa_azimuth_deg": (-180.0, 180.0), "k_factor_db": (-20.0, 20.0)}
 INVALID_COLOR = "#bdbdbd"
+#: Channel maps with a histogram in the dataset plots.
+CHANNEL_HISTOGRAMS = ("delay_spread_s", "angular_spread_deg", "k_factor_db")
 #: Samples read (evenly spaced) for the dataset histograms at most.
 MAX_STAT_SAMPLES = 400
 
@@ -109,6 +127,9 @@ class _Dataset:
         valid = arrays[-1].astype(bool)
         return {k: np.where(valid, a.astype(np.float64), np.nan) for k, a in zip(fields, arrays)}
 
+    def has_channel(self, name) -> bool:
+        return entry_has_channel(self.labels[name])
+
     def markers(self, name):
         entry = self.labels[name]
         pts = {"radio": "transmitters", "light": "lights", "heat": "sources"}[entry["kind"]]
@@ -171,22 +192,38 @@ def _decorate(ax, ds: _Dataset, name=None):
 
 
 def preview_sample(directory, index: int, out, *, overwrite: bool = False) -> Path:
-    """PNG of sample ``index``: depth (height in metres) and each label set's map."""
+    """PNG of sample ``index``: depth (height in metres) and each label set's map; below, a row
+    of channel maps (delays, arrival angles, K-factor) for each radio set that has them."""
     ds = _Dataset(directory)
     out = check_picture_path(out, overwrite)
     names = list(ds.labels)
-    fig = _figure(4.2 * (1 + len(names)), 3.8)
-    axes = fig.subplots(1, 1 + len(names), squeeze=False)[0]
-    _map(fig, axes[0], ds.depth_m(index), ds, f"depth (height), sample {index}", "height [m]",
+    channel = [n for n in names if ds.has_channel(n)]
+    cols = max(1 + len(names), len(CHANNEL_SHOWN) if channel else 0)
+    fig = _figure(4.2 * cols if not channel else 3.6 * cols, 3.8 * (1 + len(channel)))
+    axes = fig.subplots(1 + len(channel), cols, squeeze=False)
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    top = axes[0]
+    top[0].set_axis_on()
+    _map(fig, top[0], ds.depth_m(index), ds, f"depth (height), sample {index}", "height [m]",
          "Blues", 0.0, ds.height_m)  # fmt: skip
-    _decorate(axes[0], ds)
-    for ax, name in zip(axes[1:], names):
+    _decorate(top[0], ds)
+    for ax, name in zip(top[1:], names):
+        ax.set_axis_on()
         kind = ds.labels[name]["kind"]
         field, unit, cmap = SHOWN[kind]
         data = ds.label(name, index)[field]
         _map(fig, ax, data, ds, f"{name} ({kind}): {field}", unit, cmap)
         _decorate(ax, ds, name)
-    fig.suptitle(ds.title(f"{ds.root.name}: sample {index} (grey: invalid cells)"), fontsize=10)
+    for row, name in zip(axes[1:], channel):
+        maps = ds.label(name, index, [f for f, *_ in CHANNEL_SHOWN])
+        for ax, (field, factor, unit, cmap) in zip(row, CHANNEL_SHOWN):
+            ax.set_axis_on()
+            vmin, vmax = CHANNEL_RANGE.get(field, (None, None))
+            _map(fig, ax, maps[field] * factor, ds, f"{name}: {field}", unit, cmap, vmin, vmax)
+            _decorate(ax, ds, name)
+    fig.suptitle(ds.title(f"{ds.root.name}: sample {index} (grey: invalid cells, or no power)"),
+                 fontsize=10)  # fmt: skip
     fig.savefig(ensure_parent(out))
     return out
 
@@ -238,15 +275,17 @@ def _stat_indices(n):
 
 def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
     """PNG of per-label histograms over the dataset (valid cells of up to
-    :data:`MAX_STAT_SAMPLES` evenly spaced samples) and, for each radio set, path loss against
-    distance from its first transmitter beside the free-space line."""
+    :data:`MAX_STAT_SAMPLES` evenly spaced samples), for each radio set path loss against
+    distance from its first transmitter beside the free-space line, and for each radio set
+    with channel maps the histograms of :data:`CHANNEL_HISTOGRAMS` (ns, degrees, dB)."""
     from labels import free_space_path_gain
 
     ds = _Dataset(directory)
     out = check_picture_path(out, overwrite)
     names = list(ds.labels)
     radio = [n for n in names if ds.labels[n]["kind"] == "radio"]
-    panels = 1 + len(names) + len(radio)
+    channel = [n for n in radio if ds.has_channel(n)]
+    panels = 1 + len(names) + len(radio) + len(CHANNEL_HISTOGRAMS) * len(channel)
     fig = _figure(4.0 * min(panels, 3), 3.3 * -(-panels // 3))
     axes = fig.subplots(-(-panels // 3), min(panels, 3), squeeze=False).ravel()
     for ax in axes[panels:]:
@@ -289,6 +328,15 @@ def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
                ylabel="path loss [dB]")  # fmt: skip
         ax.legend(fontsize=7, loc="lower right")
         k += 1
+    shown = {f: (factor, unit) for f, factor, unit, _ in CHANNEL_SHOWN}
+    for name in channel:
+        for field in CHANNEL_HISTOGRAMS:
+            factor, unit = shown[field]
+            values = np.concatenate([ds.label(name, int(i), [field])[field].ravel() for i in idx])
+            values = values[np.isfinite(values)] * factor
+            axes[k].hist(values, bins=60, color="#55a868")
+            axes[k].set(title=f"{name}: {field}", xlabel=unit, ylabel="cells")
+            k += 1
     fig.suptitle(ds.title(f"{ds.root.name}: {len(idx)} of {ds.n} samples"), fontsize=10)
     fig.savefig(ensure_parent(out))
     return out

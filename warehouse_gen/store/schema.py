@@ -114,9 +114,28 @@ LABEL_FIELDS = {
 DEFAULT_TARGET = {"radio": "rqmap", "light": "illuminance_norm", "heat": "temperature_norm"}
 
 
-def label_units(kind: str) -> dict[str, str]:
+def label_fields(kind: str, channel: bool = False) -> dict[str, tuple[str, str]]:
+    """The maps of a label shard of ``kind`` (name -> (dtype, unit), in order): those of
+    :data:`LABEL_FIELDS`, and for a radio set with ``channel`` maps also the channel maps of
+    :data:`labels.radio.CHANNEL_FIELDS` (float32, delays in s, angles in deg, K in dB)."""
+    fields = dict(LABEL_FIELDS[kind])
+    if kind == "radio" and channel:
+        # imported here: the loader reads this module without loading the physics
+        from labels.radio import CHANNEL_FIELDS
+
+        fields.update({name: ("float32", unit) for name, unit in CHANNEL_FIELDS.items()})
+    return fields
+
+
+def entry_has_channel(entry: dict) -> bool:
+    """A manifest label-set entry whose shards hold the channel maps (radio, ``channel``
+    true; sets labelled before channel maps existed have no such key and hold none)."""
+    return entry.get("kind") == "radio" and bool(entry.get("label_config", {}).get("channel"))
+
+
+def label_units(kind: str, channel: bool = False) -> dict[str, str]:
     """``units_json`` of a label shard of ``kind``: map name -> unit."""
-    return {name: unit for name, (_, unit) in LABEL_FIELDS[kind].items()}
+    return {name: unit for name, (_, unit) in label_fields(kind, channel).items()}
 
 
 #: Attributes read from shards larger than this are refused.

@@ -24,6 +24,8 @@ from .schema import (
     MAX_ATTR_BYTES,
     SAMPLE_FIELDS,
     TMP_NAME,
+    entry_has_channel,
+    label_fields,
     label_file,
 )
 
@@ -82,14 +84,15 @@ def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype) -
 
 
 def check_label_shard(
-    f, where: str, kind: str, n_expected: int, grid_shape, scene_index
+    f, where: str, kind: str, n_expected: int, grid_shape, scene_index, channel: bool = False
 ) -> list[str]:
-    """Schema problems of an open label shard of ``kind``."""
+    """Schema problems of an open label shard of ``kind`` (a radio set with ``channel``
+    maps also holds those)."""
     problems = check_attrs(f, where)
     if kind not in LABEL_FIELDS:
         return problems + [f"{where}: unknown label kind {kind!r}"]
     shape = (n_expected,) + tuple(grid_shape)
-    want = {name: (shape, dtype) for name, (dtype, _) in LABEL_FIELDS[kind].items()}
+    want = {name: (shape, dtype) for name, (dtype, _) in label_fields(kind, channel).items()}
     problems += _dataset_problems(f, where, want)
     if "sample_index" not in f:
         problems.append(f"{where}: dataset 'sample_index' is missing")
@@ -165,9 +168,10 @@ def verify_dataset(directory) -> dict:
                 continue
             n = int(rec.get("samples", -1))
             idx = scene_index.get(rec["scene_file"])
-            kind = entry.get("kind")
+            kind, ch = entry.get("kind"), entry_has_channel(entry)
             _check_file(directory, rec, problems,
-                        lambda f, where, n=n, idx=idx, k=kind: check_label_shard(f, where, k, n, shape, idx))  # fmt: skip
+                        lambda f, where, n=n, idx=idx, k=kind, ch=ch: check_label_shard(
+                            f, where, k, n, shape, idx, ch))  # fmt: skip
             n_files += 1
     stale = set()
     for set_name, scenes in stale_label_sets(m).items():

@@ -19,7 +19,7 @@ import numpy as np
 from warehouse_gen.scene import KINDS, MATERIALS, Scene, SurfaceMesh
 
 from .files import replaced_atomically
-from .schema import GEOMETRY_CHUNK, GEOMETRY_FIELDS, LABEL_FIELDS, SAMPLE_FIELDS, SURFACE_FIELDS
+from .schema import GEOMETRY_CHUNK, GEOMETRY_FIELDS, SAMPLE_FIELDS, SURFACE_FIELDS
 
 
 def compression_filters(storage) -> dict:
@@ -112,19 +112,20 @@ def _shared_surface(scenes) -> SurfaceMesh | None:
     return next(iter(surfaces.values()), None)
 
 
-def write_label_shard(path, kind: str, maps: dict, sample_index, attrs: dict, storage) -> None:
-    """Write a complete label shard of label ``kind`` to ``path`` atomically.
+def write_label_shard(path, fields: dict, maps: dict, sample_index, attrs: dict, storage) -> None:
+    """Write a complete label shard to ``path`` atomically.
 
     Parameters
     ----------
-    maps : dict of (N, ny, nx) arrays, the maps of :data:`LABEL_FIELDS` ``[kind]``
+    fields : the shard's maps, name -> (dtype, unit) (:func:`label_fields`)
+    maps : dict of (N, ny, nx) arrays, one per name of ``fields``
     sample_index : (N,) int, the scene shard's
     attrs : dict of JSON-able values stored as file attributes
     storage : StorageConfig of the dataset
     """
     filters = compression_filters(storage)
     with new_shard(path) as f:
-        for name, (dtype, _) in LABEL_FIELDS[kind].items():
+        for name, (dtype, _) in fields.items():
             _maps(f, name, np.asarray(maps[name], dtype=dtype), filters)
         f.create_dataset("sample_index", data=np.asarray(sample_index, np.int64), fletcher32=True)
         _attrs(f, attrs)

@@ -13,9 +13,7 @@ from warehouse_gen.torchdata import TorchDataset
 
 from .metrics import evaluate_maps
 from .models import build_model, n_params
-
-#: Label task -> label kind; ``stage1`` is next-depth-map prediction.
-TASKS = {"stage1": None, "radio": "radio", "light": "light", "heat": "heat"}
+from .tasks import TASK_TARGETS, TASKS
 
 
 def task_dataset(
@@ -27,18 +25,30 @@ def task_dataset(
     if task == "stage1":
         ds = WhgenDataset(directory, split, "stage1", window=window)
     else:
+        field = TASK_TARGETS.get(task, (None,))[0]
         if label is None:
             sets = _read_manifest(directory).get("labels", {})
-            kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]]
+            kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]
+                     and (field is None or field in e.get("maps", {}))]  # fmt: skip
             if not kinds:
+                kind = TASKS[task]
                 raise ValueError(
-                    f"{directory}: no {task} label set (run `whgen label {directory} --labels {task}`)"
+                    f"{directory}: no {kind} label set"
+                    + (f" with {field} maps (channel=true)" if field else "")
+                    + f" (run `whgen label {directory} --labels {kind}`)"
                 )
             label = kinds[0]
-        ds = WhgenDataset(directory, split, "stage2", window=0, label=label)
+        ds = WhgenDataset(directory, split, "stage2", window=0, label=label, target_field=field)
     if limit is not None:
         ds = ds.subset(range(min(int(limit), len(ds))))
     return ds
+
+
+def _target(batch, task: str):
+    """The map the model learns: the loader's target, scaled for tasks of TASK_TARGETS."""
+    if task in TASK_TARGETS:
+        return (batch["target"] / TASK_TARGETS[task][1]).clamp(0.0, 1.0)
+    return batch["target"]
 
 
 def _inputs(batch, in_channels: int):
@@ -109,7 +119,7 @@ def train(
         )
         for batch in loader:
             x = _inputs(batch, in_channels)
-            y = batch["target"].unsqueeze(1)
+            y = _target(batch, task).unsqueeze(1)
             pred = model(x)
             if "valid" in batch:
                 m = batch["valid"].unsqueeze(1).float()
@@ -124,7 +134,7 @@ def train(
             if on_step:
                 on_step(steps, total, losses[-1])
         if on_epoch:
-            scores = _score(model, test_ds, in_channels) if test_ds is not None else None
+            scores = _score(model, test_ds, in_channels, task) if test_ds is not None else None
             model.train()
             on_epoch({
                 "epoch": epoch + 1,
@@ -174,11 +184,11 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
     ds = task_dataset(
         directory, config["task"], split, config.get("window", 4), config.get("label"), limit
     )
-    return _score(model, ds, config["in_channels"])
+    return _score(model, ds, config["in_channels"], config["task"])
 
 
 @torch.no_grad()
-def _score(model, ds, in_channels: int) -> dict:
+def _score(model, ds, in_channels: int, task: str) -> dict:
     model.eval()
     preds, targets, valid = [], [], []
     t = 0.0
@@ -189,7 +199,7 @@ def _score(model, ds, in_channels: int) -> dict:
         p = model(x)[:, 0]
         t += time.perf_counter() - t0
         preds.append(p.numpy())
-        targets.append(batch["target"].numpy())
+        targets.append(_target(batch, task).numpy())
         valid.append(batch["valid"].numpy() if "valid" in batch else np.ones(p.shape, bool))
     result = evaluate_maps(
         np.concatenate(preds), np.concatenate(targets), np.concatenate(valid), ds.area_masks()
