@@ -224,3 +224,29 @@ def test_a_dataset_without_scene_geometry_is_refused(dataset):
     result = run("label", dataset, *FAST)
     assert result.exit_code == 1 and "cannot read scene geometry" in result.output
     assert path.name in result.output
+
+
+def test_radio_sets_write_channel_maps_with_units_and_verify_checks_them(dataset):
+    from labels.radio import CHANNEL_FIELDS
+
+    assert run("label", dataset, "--name", "ch", *FAST).exit_code == 0
+    assert run("label", dataset, "--name", "plain", "channel=false", *FAST).exit_code == 0
+    m = read_manifest(dataset)
+    assert m["labels"]["ch"]["maps"]["delay_spread_s"] == "s"
+    assert set(CHANNEL_FIELDS) <= set(m["labels"]["ch"]["maps"])
+    assert not set(CHANNEL_FIELDS) & set(m["labels"]["plain"]["maps"])
+    path = dataset / m["labels"]["ch"]["shards"][0]["file"]
+    with h5py.File(path, "r") as f:
+        units = json.loads(f.attrs["units_json"])
+        assert {k: units[k] for k in CHANNEL_FIELDS} == CHANNEL_FIELDS
+        assert units["delay_spread_s"] == "s" and f["toa_s"].dtype == np.float32
+        valid, toa = f["valid"][...].astype(bool), f["toa_s"][...]
+        assert np.isfinite(toa[valid]).mean() > 0.9 and np.nanmin(toa) > 0
+    with h5py.File(dataset / m["labels"]["plain"]["shards"][0]["file"], "r") as f:
+        assert "toa_s" not in f
+    assert run("verify", dataset).exit_code == 0
+    with h5py.File(path, "r+") as f:  # a channel map lost: verify names it
+        del f["delay_spread_s"]
+    result = run("verify", dataset)
+    assert_handled(result, 1)
+    assert f"{path.relative_to(dataset)}: dataset 'delay_spread_s' is missing" in result.output

@@ -196,3 +196,40 @@ def test_the_default_window_follows_the_task(dataset, tmp_path):
     assert len(ds) == 4 and ds[0]["depth"].shape == (32, 32)  # 2 scenes x 2 variants
     with pytest.raises(DatasetError, match="window must be >= 0"):
         WhgenDataset(dataset, "test", "stage2", window=-1)
+
+
+def label_of(root, sample, name, label="radio"):
+    m = read_manifest(root)
+    scene = {r["file"]: r for r in m["shards"]}
+    for rec in m["labels"][label]["shards"]:
+        first = scene[rec["scene_file"]]["first_sample"]
+        if first <= sample < first + rec["samples"]:
+            with h5py.File(root / rec["file"], "r") as f:
+                return f[name][sample - first], f["valid"][sample - first].astype(bool)
+    raise KeyError(sample)
+
+
+def test_a_channel_map_is_a_target_and_its_nan_cells_are_masked(dataset, monkeypatch):
+    ds = WhgenDataset(dataset, "test", "stage2", window=0, target_field="delay_spread_s")
+    item = ds[0]
+    spread, valid = label_of(dataset, int(item["sample_index"]), "delay_spread_s")
+    np.testing.assert_array_equal(item["target"], np.nan_to_num(spread))
+    np.testing.assert_array_equal(item["valid"], valid & np.isfinite(spread))
+    assert 0 < item["target"][valid].max() < 1e-6  # seconds
+    # a cell with no arriving power holds NaN: served as 0 and masked out
+    read = WhgenDataset._read
+
+    def with_a_hole(self, rec, name, local):
+        out = np.array(read(self, rec, name, local), copy=True)
+        if name == "delay_spread_s":
+            out[..., 5, 5] = np.nan
+        return out
+
+    monkeypatch.setattr(WhgenDataset, "_read", with_a_hole)
+    holed = ds[0]
+    assert valid[5, 5] and not holed["valid"][5, 5] and holed["target"][5, 5] == 0
+    keep = np.ones(valid.shape, bool)
+    keep[5, 5] = False
+    np.testing.assert_array_equal(holed["valid"][keep], item["valid"][keep])
+    with pytest.raises(DatasetError, match="has no map 'nope'.*delay_spread_s"):
+        WhgenDataset(dataset, "test", "stage2", target_field="nope")

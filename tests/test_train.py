@@ -18,8 +18,9 @@ from warehouse_gen.pipeline import (  # noqa: E402
     resolve_label_sets,
 )
 from warehouse_gen.store import read_manifest  # noqa: E402
+from warehouse_gen.torchdata import TorchDataset  # noqa: E402
 from warehouse_gen.train.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
-from warehouse_gen.train.loop import evaluate, train  # noqa: E402
+from warehouse_gen.train.loop import evaluate, learned_target, task_dataset, train  # noqa: E402
 from warehouse_gen.train.metrics import evaluate_maps, psnr  # noqa: E402
 from warehouse_gen.train.models import MODELS, build_model, n_params  # noqa: E402
 
@@ -141,3 +142,27 @@ def test_train_and_evaluate_commands(dataset, tmp_path):
         ],
     )
     assert bad.exit_code == 2 and "no heat label set" in bad.output
+
+
+def test_delay_spread_is_a_fourth_task(dataset, tmp_path):
+    r = CliRunner()
+    ck = tmp_path / "spread.pt"
+    res = r.invoke(main, ["train", str(dataset), "--task", "delay_spread", "--model", "cnn",
+                          "--out", str(ck), "--epochs", "1"], catch_exceptions=False)  # fmt: skip
+    assert res.exit_code == 0, res.output
+    out = json.loads(r.invoke(main, ["evaluate", str(ck), str(dataset), "--json"]).output)
+    assert out["task"] == "delay_spread" and np.isfinite(out["global"]["psnr_db"])
+    # the learned map is the spread over 100 ns, masked where no power arrives
+    batch = next(iter(torch.utils.data.DataLoader(
+        TorchDataset(task_dataset(dataset, "delay_spread", "test", 0)), batch_size=4)))  # fmt: skip
+    y = learned_target(batch, "delay_spread")
+    assert 0 <= float(y.min()) and float(y.max()) <= 1 and float(y.max()) > 0.01
+    torch.testing.assert_close(y, (batch["target"] / 100e-9).clamp(0, 1))
+    plain = tmp_path / "plain"
+    generate_dataset(tiny_config(sequences={"scenes": 2, "frames": 2, "test_fraction": 0.5},
+                                 render={"resolution": 32}), plain)  # fmt: skip
+    label_dataset(plain, resolve_label_sets(read_manifest(plain), name="radio",
+                                            overrides=["sbr_rays=1000", "channel=false"]))  # fmt: skip
+    bad = r.invoke(main, ["train", str(plain), "--task", "delay_spread", "--model", "cnn",
+                          "--out", str(tmp_path / "x.pt")])  # fmt: skip
+    assert bad.exit_code == 2 and "with delay_spread_s maps (channel=true)" in bad.output

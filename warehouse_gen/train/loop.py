@@ -44,7 +44,7 @@ def task_dataset(
     return ds
 
 
-def _target(batch, task: str):
+def learned_target(batch, task: str):
     """The map the model learns: the loader's target, scaled for tasks of TASK_TARGETS."""
     if task in TASK_TARGETS:
         return (batch["target"] / TASK_TARGETS[task][1]).clamp(0.0, 1.0)
@@ -119,7 +119,7 @@ def train(
         )
         for batch in loader:
             x = _inputs(batch, in_channels)
-            y = _target(batch, task).unsqueeze(1)
+            y = learned_target(batch, task).unsqueeze(1)
             pred = model(x)
             if "valid" in batch:
                 m = batch["valid"].unsqueeze(1).float()
@@ -199,7 +199,7 @@ def _score(model, ds, in_channels: int, task: str) -> dict:
         p = model(x)[:, 0]
         t += time.perf_counter() - t0
         preds.append(p.numpy())
-        targets.append(_target(batch, task).numpy())
+        targets.append(learned_target(batch, task).numpy())
         valid.append(batch["valid"].numpy() if "valid" in batch else np.ones(p.shape, bool))
     result = evaluate_maps(
         np.concatenate(preds), np.concatenate(targets), np.concatenate(valid), ds.area_masks()
