@@ -101,6 +101,11 @@ def run_sionna(xml, points_m, tx_position, args, depth, s):
     valid = np.asarray(paths.valid.numpy())[:, 0] & (tau >= 0) & (power > 0)
     out = [(power[i][valid[i]], tau[i][valid[i]], phi[i][valid[i]], theta[i][valid[i]])
            for i in range(len(points_m))]  # fmt: skip
+    if int(valid.sum()) >= 0.5 * args.max_paths:
+        # Sionna stores at most max_num_paths_per_src candidates (diffuse paths to every
+        # receiver and specular chains share the budget) and drops the rest silently
+        print(f"warning: {int(valid.sum())} Sionna paths against a budget of {args.max_paths}: "
+              "candidates may have been dropped (raise --max-paths)", file=sys.stderr)  # fmt: skip
     return out, elapsed
 
 
@@ -134,11 +139,17 @@ def compare(m, cells, sionna, dominant):
         x = x[sel & np.isfinite(x)]
         return float(np.median(x)) if len(x) else None
 
-    out = {"points": int(len(cells)), "both": int(both.sum()), "dominant": int(dom.sum())}
+    whgen_db = m.path_gain_db.ravel()[cells].astype(np.float64)
+    with np.errstate(divide="ignore"):
+        sionna_db = np.array([10 * np.log10(p.sum()) if len(p) else -np.inf for p, *_ in sionna])
+    gain_diff = whgen_db - sionna_db
+    out = {"points": int(len(cells)), "both": int(both.sum()), "dominant": int(dom.sum()),
+           "sionna_paths_total": int(sum(len(p[0]) for p in sionna))}  # fmt: skip
     for name, sel in (("all", both), ("los", both & los), ("nlos", both & ~los)):
         out[name] = {"toa_ns": med(toa_ns, sel), "delay_spread_rel": med(spread_rel, sel),
                      "azimuth_deg": med(az, sel & dom), "points": int(sel.sum()),
-                     "dominant": int((sel & dom).sum())}  # fmt: skip
+                     "dominant": int((sel & dom).sum()),
+                     "gain_whgen_minus_sionna_db": med(gain_diff, sel)}  # fmt: skip
     out["per_point"] = {
         "whgen_toa_s": ch["toa_s"].tolist(), "sionna_toa_s": st[:, 0].tolist(),
         "whgen_delay_spread_s": ch["delay_spread_s"].tolist(),
@@ -146,6 +157,9 @@ def compare(m, cells, sionna, dominant):
         "whgen_azimuth_deg": ch["aoa_azimuth_deg"].tolist(), "sionna_azimuth_deg": st[:, 2].tolist(),
         "sionna_strongest_share": st[:, 3].tolist(), "los": los.tolist(),
         "cells": cells.tolist(), "sionna_paths": [len(p[0]) for p in sionna],
+        "whgen_path_gain_db": whgen_db.tolist(), "sionna_path_gain_db": sionna_db.tolist(),
+        "whgen_components_db": {k: v.ravel()[cells].astype(np.float64).tolist()
+                                for k, v in m.components_db.items()},
     }  # fmt: skip
     return out
 
@@ -161,14 +175,18 @@ def row(source, index, depth, s, r):
         parts.append(
             f"{fmt(v['toa_ns'], '.2f')} / {fmt(100 * v['delay_spread_rel'] if v['delay_spread_rel'] is not None else None, '.0f')} % / {fmt(v['azimuth_deg'], '.1f')}"
         )
-    parts += [f"{r['whgen_s']:.2f}", f"{r['sionna_s']:.2f}"]
+    parts.append(
+        " / ".join(fmt(r[n]["gain_whgen_minus_sionna_db"], "+.1f") for n in ("los", "nlos"))
+    )
+    parts += [f"{r['sionna_paths_total']}", f"{r['whgen_s']:.2f}", f"{r['sionna_s']:.2f}"]
     return "| " + " | ".join(parts) + " |"
 
 
 HEADER = (
     "| scene | mechanisms | points (one dominant path) | LOS: toa ns / spread / azimuth deg "
     "| NLOS: toa ns / spread / azimuth deg | all: toa ns / spread / azimuth deg "
-    "| whgen s (map) | Sionna s (points) |\n|---|---|---|---|---|---|---|---|"
+    "| path gain whgen - Sionna dB, LOS / NLOS | Sionna paths | whgen s (map) | Sionna s (points) |"
+    "\n|---|---|---|---|---|---|---|---|---|---|"
 )
 
 

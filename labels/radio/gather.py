@@ -21,6 +21,7 @@ from labels.electromagnetics import wavelength_m
 from . import kernels
 from .parallel import parallel_map
 from .photon_map import PhotonMap
+from .sampling import fibonacci_directions
 from .sbr import solid_exits, surface_args
 
 #: Receivers gathered per batch (bounds memory at GATHER_BATCH * gather_rays rays).
@@ -36,7 +37,7 @@ def stratified_sphere(n_points: int, k: int, rng) -> np.ndarray:
     shift_z = rng.random(n_points)
     shift_phi = rng.random(n_points)
     out = np.empty((n_points * k, 3), np.float32)
-    kernels.fibonacci_directions(shift_z, shift_phi, k, _GOLDEN, out)
+    fibonacci_directions(shift_z, shift_phi, k, _GOLDEN, out)
     return out
 
 

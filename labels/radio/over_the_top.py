@@ -22,6 +22,7 @@ from labels.electromagnetics import free_space_path_gain, wavelength_m
 from .common import tx_gain, unit
 from .knife_edges import multi_edge_field, single_edge_field
 from .profile import sample_profiles
+from .sampling import JIT_OPTIONS
 
 #: Most knife edges per path (each costs one 32 x 32 complex kernel per path).
 MAX_EDGES = 6
@@ -39,7 +40,7 @@ MIN_TOP_CELLS = 2.0
 BLOCK = 2048
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(**JIT_OPTIONS)
 def _inside_run(zs, b, k):
     """Sample ``b`` (1..k) and both its neighbours are at one height (``zs`` holds the
     transmitter at 0 and the receiver at k + 1)."""
@@ -49,7 +50,7 @@ def _inside_run(zs, b, k):
     return abs(zs[b - 1] - zs[b]) <= tol and abs(zs[b + 1] - zs[b]) <= tol
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(**JIT_OPTIONS)
 def taut_string(dist, height, z_tx, z_rx, length, max_edges, min_run_m, out_index):
     """Knife edges of each profile: the interior vertices of the upper convex hull of
     ``(0, z_tx), (dist_i, height_i), (length, z_rx)``, points on the hull's segments included
