@@ -5,7 +5,7 @@ listed here (and, for the radio model, in :mod:`labels.radio`).
 """
 
 from .electromagnetics import free_space_path_gain
-from .errors import LabelConfigError, LabelInputError
+from .errors import LabelConfigError, LabelInputError, is_finite_number
 from .geometry import (
     PLANE_TOL_M,
     LabelScene,
@@ -35,6 +35,7 @@ __all__ = [
     "IlluminationMap",
     "LabelConfigError",
     "LabelInputError",
+    "is_finite_number",
     "LabelScene",
     "Light",
     "MaterialError",

@@ -10,14 +10,13 @@ through :mod:`raytrace`), summed over lights. Optional: one diffuse bounce off t
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from raytrace import GridSpec
 
-from .errors import LabelConfigError, LabelInputError
+from .errors import LabelConfigError, LabelInputError, is_finite_number
 from .geometry import LabelScene, receiver_points
 
 DISTRIBUTIONS = ("isotropic", "cosine")
@@ -45,7 +44,7 @@ class Light:
 
     def _problems(self):
         pos = tuple(self.position_m)
-        if len(pos) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in pos):
+        if len(pos) != 3 or not all(is_finite_number(v) for v in pos):
             yield "position_m", f"must be three finite numbers, got {self.position_m!r}"
         if not (isinstance(self.intensity_cd, (int, float)) and self.intensity_cd > 0):
             yield "intensity_cd", f"must be > 0, got {self.intensity_cd!r}"

@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 
 from raytrace import GridSpec
 
-from .errors import LabelConfigError, LabelInputError
+from .errors import LabelConfigError, LabelInputError, is_finite_number
 from .geometry import LabelScene, receiver_points
 
 BOUNDARY_KINDS = ("fixed", "convective", "insulated")
@@ -40,9 +40,9 @@ class HeatSource:
 
     def _problems(self):
         pos = tuple(self.position_m)
-        if len(pos) < 2 or not all(np.isfinite(v) for v in pos[:2]):
+        if len(pos) < 2 or not all(is_finite_number(v) for v in pos[:2]):
             yield "position_m", f"must be (x, y) metres, got {self.position_m!r}"
-        if not np.isfinite(self.power_w_per_m):
+        if not is_finite_number(self.power_w_per_m):
             yield "power_w_per_m", f"must be finite, got {self.power_w_per_m!r}"
 
 

@@ -91,7 +91,7 @@ def test_fuzzed_presets_are_refused_cleanly(tmp_path_factory, body):
                      st.text(max_size=10)),
        value=st.one_of(st.sampled_from(["-1", "0", "nan", "1e999", "[1, [2, [3]]]", "{a: {b: c}}",
                                         "!!python/object/apply:os.system [echo]", "lots", "~", "1e400",
-                                        "9" * 40, "\x00\x01"]), st.text(max_size=10)))  # fmt: skip
+                                        "9" * 40, "1" + "0" * 400, "\x00\x01"]), st.text(max_size=10)))  # fmt: skip
 def test_fuzzed_overrides_are_refused_cleanly(tmp_path_factory, key, value):
     d = tmp_path_factory.mktemp("fuzz")
     out = d / "out"
@@ -255,3 +255,13 @@ def test_verify_detects_every_flipped_byte_and_truncation(dataset, tmp_path):
             detected += result.exit_code == 1 and str(victim.relative_to(copy)) in result.output
             shutil.rmtree(copy)
     assert detected == tried == 2 * (FLIPS + TRUNCATIONS)
+
+
+@pytest.mark.parametrize("key", ["room.size_x_m", "labels.tx-corner.frequency_hz",
+                                 "labels.tx-corner.power_dbm", "labels.heat.power_w_per_m"])  # fmt: skip
+def test_an_integer_too_large_for_a_float_is_bad_input_naming_the_key(tmp_path, key):
+    """Python holds 10**400 exactly, but math.isfinite cannot convert it (OverflowError)."""
+    huge = "1" + "0" * 400
+    result = run("scenes", "--preset", "quickstart", "--out", tmp_path / "out", f"{key}={huge}")
+    assert_refused(result, tmp_path / "out")
+    assert f"presets.quickstart.{key}" in result.output

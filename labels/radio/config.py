@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from labels.antenna import PATTERNS
-from labels.errors import LabelConfigError
+from labels.errors import LabelConfigError, is_finite_number
 
 
 def _finite(obj, names):
     for name in names:
         value = getattr(obj, name)
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not math.isfinite(value)
-        ):
+        if not is_finite_number(value):
             yield name, f"must be a finite number, got {value!r}"
 
 
@@ -47,10 +42,7 @@ class Transmitter:
 
     def _problems(self):
         pos = tuple(self.position_m)
-        if len(pos) != 3 or any(
-            isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
-            for v in pos
-        ):
+        if len(pos) != 3 or not all(is_finite_number(v) for v in pos):
             yield "position_m", f"must be three finite numbers, got {self.position_m!r}"
         yield from _finite(self, ("power_dbm", "azimuth_deg", "tilt_deg"))
         if self.antenna not in PATTERNS:

@@ -7,11 +7,11 @@ problems of one document are reported together, before anything is written.
 from __future__ import annotations
 
 import dataclasses
-import math
 import types
 import typing
 from collections.abc import Iterator, Mapping
 
+from labels import is_finite_number
 from warehouse_gen.errors import ConfigError, join_key
 
 
@@ -74,8 +74,8 @@ def _convert(tp, value, key: str, problems: list, base=None):
         return _BAD
     if tp is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
-            if not math.isfinite(value):
-                problems.append((key, f"expected a finite number, got {value!r}"))
+            if not is_finite_number(value):
+                problems.append((key, f"expected a finite number, got {_describe(value)}"))
                 return _BAD
             return float(value)
         problems.append((key, f"expected a number, got {_describe(value)}"))
