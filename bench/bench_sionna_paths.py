@@ -8,13 +8,17 @@ without, where there are enough), and computes at each
 
 * whgen: the channel maps of ``label_radio`` (its defaults but ``max_depth`` and the
   scattering coefficient of ``--config``, default depth 3 without diffuse scattering), read at
-  the cell;
+  the cell, once per ``--local-mean-m`` window (default: per-cell estimates, and whgen's own
+  2 m local mean, the label a user gets; one table row each);
 * Sionna RT: ``PathSolver`` (``synthetic_array``, line of sight, specular reflection,
   refraction, diffraction; diffuse reflection only if S > 0) at the cell centre, isotropic V
   transmitter and a V+H isotropic receiver (both polarisations' power, as whgen's
   unpolarised paths); from its paths ``|a|^2``, ``tau`` and ``phi_r, theta_r`` the same
   statistics as whgen's (:mod:`labels.radio.channel`): earliest delay, power-weighted RMS
   delay spread (ITU-R P.1407), circular mean arrival azimuth.
+
+``--replay RUN.json`` takes Sionna's figures from the ``--json`` of an earlier run at the
+same points (Sionna at 1e7 rays takes many minutes) and recomputes only whgen's side.
 
 It prints, per sample, the median |toa difference| (ns), the median |relative delay spread
 difference| and the median |arrival azimuth difference| (degrees) over the points where one
@@ -56,13 +60,13 @@ def pick_points(m, count, rng):
     return np.sort(pick)
 
 
-def run_whgen(scene, grid, tx_position, args, depth, s):
+def run_whgen(scene, grid, tx_position, args, depth, s, local_mean_m):
     from labels.radio import RadioConfig, Transmitter, label_radio
     from warehouse_gen.labelscene import label_scene
 
     config = RadioConfig(frequency_hz=args.frequency_hz, rx_height_m=args.rx_height_m,
                          max_depth=depth, scattering_coefficient=s,
-                         local_mean_m=args.local_mean_m)  # fmt: skip
+                         local_mean_m=local_mean_m)  # fmt: skip
     tx = Transmitter(tuple(tx_position))
     ls = label_scene(scene)
     label_radio(ls, tx, grid, config, threads=args.threads)  # warm-up
@@ -124,9 +128,23 @@ def angle_diff_deg(a, b):
     return np.abs((np.asarray(a) - np.asarray(b) + 180.0) % 360.0 - 180.0)
 
 
-def compare(m, cells, sionna, dominant):
-    ch = {k: v.ravel()[cells].astype(np.float64) for k, v in m.channel.items()}
+def summarise_sionna(sionna):
+    """Per point: the statistics of :func:`sionna_stats`, the path gain (dB, the power sum of
+    the paths) and the number of paths, as a dict of lists (what ``--replay`` reads back)."""
     st = np.array([sionna_stats(p, t, f) for p, t, f, _ in sionna])
+    with np.errstate(divide="ignore"):
+        gain = [10 * np.log10(p.sum()) if len(p) else -np.inf for p, *_ in sionna]
+    return {"sionna_toa_s": st[:, 0].tolist(), "sionna_delay_spread_s": st[:, 1].tolist(),
+            "sionna_azimuth_deg": st[:, 2].tolist(), "sionna_strongest_share": st[:, 3].tolist(),
+            "sionna_path_gain_db": gain, "sionna_paths": [len(p[0]) for p in sionna]}  # fmt: skip
+
+
+def compare(m, cells, sionna, dominant):
+    """``sionna``: the dict of :func:`summarise_sionna` at ``cells``."""
+    ch = {k: v.ravel()[cells].astype(np.float64) for k, v in m.channel.items()}
+    st = np.stack([np.asarray(sionna[k], dtype=np.float64) for k in
+                   ("sionna_toa_s", "sionna_delay_spread_s", "sionna_azimuth_deg",
+                    "sionna_strongest_share")], axis=1)  # fmt: skip
     both = np.isfinite(st[:, 0]) & np.isfinite(ch["toa_s"])
     los = m.los.ravel()[cells]
     toa_ns = np.abs(ch["toa_s"] - st[:, 0]) * 1e9
@@ -140,24 +158,20 @@ def compare(m, cells, sionna, dominant):
         return float(np.median(x)) if len(x) else None
 
     whgen_db = m.path_gain_db.ravel()[cells].astype(np.float64)
-    with np.errstate(divide="ignore"):
-        sionna_db = np.array([10 * np.log10(p.sum()) if len(p) else -np.inf for p, *_ in sionna])
-    gain_diff = whgen_db - sionna_db
+    # runs before the path gain was recorded have none
+    sionna_db = sionna.get("sionna_path_gain_db", [np.nan] * len(cells))
+    gain_diff = whgen_db - np.asarray(sionna_db, dtype=np.float64)
     out = {"points": int(len(cells)), "both": int(both.sum()), "dominant": int(dom.sum()),
-           "sionna_paths_total": int(sum(len(p[0]) for p in sionna))}  # fmt: skip
+           "sionna_paths_total": int(sum(sionna["sionna_paths"]))}  # fmt: skip
     for name, sel in (("all", both), ("los", both & los), ("nlos", both & ~los)):
         out[name] = {"toa_ns": med(toa_ns, sel), "delay_spread_rel": med(spread_rel, sel),
                      "azimuth_deg": med(az, sel & dom), "points": int(sel.sum()),
                      "dominant": int((sel & dom).sum()),
                      "gain_whgen_minus_sionna_db": med(gain_diff, sel)}  # fmt: skip
-    out["per_point"] = {
-        "whgen_toa_s": ch["toa_s"].tolist(), "sionna_toa_s": st[:, 0].tolist(),
-        "whgen_delay_spread_s": ch["delay_spread_s"].tolist(),
-        "sionna_delay_spread_s": st[:, 1].tolist(),
-        "whgen_azimuth_deg": ch["aoa_azimuth_deg"].tolist(), "sionna_azimuth_deg": st[:, 2].tolist(),
-        "sionna_strongest_share": st[:, 3].tolist(), "los": los.tolist(),
-        "cells": cells.tolist(), "sionna_paths": [len(p[0]) for p in sionna],
-        "whgen_path_gain_db": whgen_db.tolist(), "sionna_path_gain_db": sionna_db.tolist(),
+    out["per_point"] = dict(sionna) | {
+        "whgen_toa_s": ch["toa_s"].tolist(), "whgen_delay_spread_s": ch["delay_spread_s"].tolist(),
+        "whgen_azimuth_deg": ch["aoa_azimuth_deg"].tolist(), "los": los.tolist(),
+        "cells": cells.tolist(), "whgen_path_gain_db": whgen_db.tolist(),
         "whgen_components_db": {k: v.ravel()[cells].astype(np.float64).tolist()
                                 for k, v in m.components_db.items()},
     }  # fmt: skip
@@ -169,7 +183,9 @@ def fmt(x, spec):
 
 
 def row(source, index, depth, s, r):
-    parts = [f"{source} {index}", f"depth {depth}, S {s:g}", f"{r['both']} ({r['dominant']})"]
+    lm = r["local_mean_m"]
+    parts = [f"{source} {index}", f"depth {depth}, S {s:g}",
+             f"{lm:g} m" if lm else "per cell", f"{r['both']} ({r['dominant']})"]  # fmt: skip
     for name in ("los", "nlos", "all"):
         v = r[name]
         parts.append(
@@ -183,10 +199,10 @@ def row(source, index, depth, s, r):
 
 
 HEADER = (
-    "| scene | mechanisms | points (one dominant path) | LOS: toa ns / spread / azimuth deg "
+    "| scene | mechanisms | whgen local mean | points (one dominant path) | LOS: toa ns / spread / azimuth deg "
     "| NLOS: toa ns / spread / azimuth deg | all: toa ns / spread / azimuth deg "
     "| path gain whgen - Sionna dB, LOS / NLOS | Sionna paths | whgen s (map) | Sionna s (points) |"
-    "\n|---|---|---|---|---|---|---|---|---|---|"
+    "\n|---|---|---|---|---|---|---|---|---|---|---|"
 )
 
 
@@ -210,8 +226,12 @@ def main():
     p.add_argument("--sionna-rays", type=int, default=1_000_000)
     p.add_argument("--max-paths", type=int, default=1_000_000)
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--local-mean-m", type=float, default=2.0,
-                   help="whgen's local-mean window (0: per-cell estimates)")  # fmt: skip
+    p.add_argument("--local-mean-m", type=float, nargs="+", default=[0.0, 2.0],
+                   help="whgen's local-mean windows, one row each (0: per-cell estimates; "
+                        "2: whgen's default)")  # fmt: skip
+    p.add_argument("--replay", type=Path, default=None,
+                   help="take Sionna's figures at the same points from this --json of an "
+                        "earlier run (same scene, points and mechanisms) instead of running it")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="of the receiver points")
     p.add_argument("--table", type=Path, default=None, help="append the table rows here")
     p.add_argument("--json", type=Path, default=None, help="also write every figure here")
@@ -225,19 +245,32 @@ def main():
                                                           args.index, Path(tmp), args.dataset):  # fmt: skip
             grid = GridSpec.from_attrs(manifest["grid"])
             tx = parse_tx(args.tx, manifest["room_size_m"], 0.5)
-            m, t_whgen = run_whgen(scene, grid, tx, args, depth, s)
-            cells = pick_points(m, args.points, np.random.default_rng([args.seed, index]))
-            x, y = grid.cell_centers_m()
-            pts = np.stack([x.ravel()[cells], y.ravel()[cells],
-                            np.full(len(cells), args.rx_height_m)], axis=1)  # fmt: skip
-            sionna, t_sionna = run_sionna(xml, pts, tx, args, depth, s)
-            r = compare(m, cells, sionna, args.dominant)
-            r.update(source=str(source), index=index, max_depth=depth, scattering=s,
-                     whgen_s=t_whgen, sionna_s=t_sionna, tx_m=list(tx),
-                     sionna_rays=args.sionna_rays)  # fmt: skip
-            results.append(r)
-            rows.append(row(source, index, depth, s, r))
-            print(rows[-1], flush=True)
+            maps = {lm: run_whgen(scene, grid, tx, args, depth, s, lm) for lm in args.local_mean_m}
+            # the points depend only on validity and line of sight, the same for every window
+            cells = pick_points(next(iter(maps.values()))[0], args.points,
+                                np.random.default_rng([args.seed, index]))  # fmt: skip
+            if args.replay:
+                old = {(r["index"], r["max_depth"], r["scattering"]): r
+                       for r in json.loads(args.replay.read_text())}  # fmt: skip
+                earlier = old[(index, depth, s)]
+                if earlier["per_point"]["cells"] != cells.tolist():
+                    raise SystemExit(f"{args.replay}: other points than this run's")
+                sionna = {k: v for k, v in earlier["per_point"].items() if k.startswith("sionna")}
+                t_sionna, sionna_rays = earlier["sionna_s"], earlier["sionna_rays"]
+            else:
+                x, y = grid.cell_centers_m()
+                pts = np.stack([x.ravel()[cells], y.ravel()[cells],
+                                np.full(len(cells), args.rx_height_m)], axis=1)  # fmt: skip
+                paths, t_sionna = run_sionna(xml, pts, tx, args, depth, s)
+                sionna, sionna_rays = summarise_sionna(paths), args.sionna_rays
+            for lm, (m, t_whgen) in maps.items():
+                r = compare(m, cells, sionna, args.dominant)
+                r.update(source=str(source), index=index, max_depth=depth, scattering=s,
+                         local_mean_m=lm, whgen_s=t_whgen, sionna_s=t_sionna, tx_m=list(tx),
+                         sionna_rays=sionna_rays)  # fmt: skip
+                results.append(r)
+                rows.append(row(source, index, depth, s, r))
+                print(rows[-1], flush=True)
     if args.table:
         with open(args.table, "a") as f:
             f.write("\n".join(rows) + "\n")
