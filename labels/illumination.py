@@ -16,7 +16,7 @@ import numpy as np
 
 from raytrace import GridSpec
 
-from .errors import LabelConfigError, LabelInputError, is_finite_number
+from .errors import LabelInputError, Validated, position_problem
 from .geometry import LabelScene, receiver_points
 
 DISTRIBUTIONS = ("isotropic", "cosine")
@@ -28,7 +28,7 @@ DEFAULT_REFLECTANCE = {"floor": 0.2, "walls": 0.5, "ceiling": 0.7}
 
 
 @dataclass(frozen=True)
-class Light:
+class Light(Validated):
     """A point light: ``intensity_cd`` [cd] towards the nadir; ``cosine`` distributions fall off
     as ``cos`` of the angle from the nadir and emit nothing upwards."""
 
@@ -36,16 +36,12 @@ class Light:
     intensity_cd: float = 5000.0
     distribution: str = "cosine"
 
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
+    def _normalise(self):
         object.__setattr__(self, "position_m", tuple(float(v) for v in self.position_m))
 
     def _problems(self):
-        pos = tuple(self.position_m)
-        if len(pos) != 3 or not all(is_finite_number(v) for v in pos):
-            yield "position_m", f"must be three finite numbers, got {self.position_m!r}"
+        if (problem := position_problem(self.position_m, 3, "three finite numbers")) is not None:
+            yield problem
         if not (isinstance(self.intensity_cd, (int, float)) and self.intensity_cd > 0):
             yield "intensity_cd", f"must be > 0, got {self.intensity_cd!r}"
         if self.distribution not in DISTRIBUTIONS:
@@ -63,7 +59,7 @@ class Light:
 
 
 @dataclass(frozen=True)
-class IlluminationConfig:
+class IlluminationConfig(Validated):
     """Work-plane height, the diffuse bounce and the normalisation range.
 
     ``bounce`` adds one diffuse reflection off the room's planes, each split into up to
@@ -76,11 +72,6 @@ class IlluminationConfig:
     bounce_patches: int = 16
     reflectance: dict = field(default_factory=lambda: dict(DEFAULT_REFLECTANCE))
     lux_max: float = 150.0
-
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
 
     def _problems(self):
         for name in ("work_plane_height_m", "lux_max"):

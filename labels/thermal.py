@@ -19,35 +19,33 @@ import scipy.sparse.linalg as spla
 
 from raytrace import GridSpec
 
-from .errors import LabelConfigError, LabelInputError, is_finite_number
+from .errors import LabelInputError, Validated, is_finite_number, position_problem
 from .geometry import LabelScene, receiver_points
 
 BOUNDARY_KINDS = ("fixed", "convective", "insulated")
 
 
 @dataclass(frozen=True)
-class HeatSource:
+class HeatSource(Validated):
     """A source of ``power_w_per_m`` [W per metre of height] in the cell containing (x, y)."""
 
     position_m: tuple[float, float]
     power_w_per_m: float = 50.0
 
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
+    def _normalise(self):
         object.__setattr__(self, "position_m", tuple(float(v) for v in self.position_m[:2]))
 
     def _problems(self):
-        pos = tuple(self.position_m)
-        if len(pos) < 2 or not all(is_finite_number(v) for v in pos[:2]):
-            yield "position_m", f"must be (x, y) metres, got {self.position_m!r}"
+        if (
+            problem := position_problem(self.position_m, 2, "(x, y) metres", exact=False)
+        ) is not None:
+            yield problem
         if not is_finite_number(self.power_w_per_m):
             yield "power_w_per_m", f"must be finite, got {self.power_w_per_m!r}"
 
 
 @dataclass(frozen=True)
-class ThermalConfig:
+class ThermalConfig(Validated):
     """Material and boundary settings of the heat label.
 
     ``k_air_w_m_k`` is an effective conductivity of the free space (conduction plus mixing);
@@ -61,11 +59,6 @@ class ThermalConfig:
     boundary: str = "fixed"
     h_convective_w_m2_k: float = 5.0
     delta_max_k: float = 40.0
-
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
 
     def _problems(self):
         for name in ("evaluation_height_m", "k_air_w_m_k", "h_convective_w_m2_k", "delta_max_k"):

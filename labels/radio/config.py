@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from labels.antenna import PATTERNS
-from labels.errors import LabelConfigError, is_finite_number
+from labels.errors import Validated, is_finite_number, position_problem
 
 
 def _finite(obj, names):
@@ -16,7 +16,7 @@ def _finite(obj, names):
 
 
 @dataclass(frozen=True)
-class Transmitter:
+class Transmitter(Validated):
     """One transmitter.
 
     Parameters
@@ -34,16 +34,12 @@ class Transmitter:
     azimuth_deg: float = 0.0
     tilt_deg: float = 0.0
 
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
+    def _normalise(self):
         object.__setattr__(self, "position_m", tuple(float(v) for v in self.position_m))
 
     def _problems(self):
-        pos = tuple(self.position_m)
-        if len(pos) != 3 or not all(is_finite_number(v) for v in pos):
-            yield "position_m", f"must be three finite numbers, got {self.position_m!r}"
+        if (problem := position_problem(self.position_m, 3, "three finite numbers")) is not None:
+            yield problem
         yield from _finite(self, ("power_dbm", "azimuth_deg", "tilt_deg"))
         if self.antenna not in PATTERNS:
             yield "antenna", f"must be one of {', '.join(PATTERNS)}, got {self.antenna!r}"
@@ -60,7 +56,7 @@ MAX_SBR_RAYS = 50_000_000
 
 
 @dataclass(frozen=True)
-class RadioConfig:
+class RadioConfig(Validated):
     """The propagation model. Every mechanism can be switched off.
 
     Parameters
@@ -110,11 +106,6 @@ class RadioConfig:
     rss_floor_dbm: float = -120.0
     rss_max_dbm: float = -40.0
     seed: int = 0
-
-    def __post_init__(self):
-        problems = list(self._problems())
-        if problems:
-            raise LabelConfigError(problems)
 
     def _problems(self):
         numbers = ("frequency_hz", "rx_height_m", "rss_floor_dbm", "rss_max_dbm", "local_mean_m")
