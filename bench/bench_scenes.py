@@ -1,10 +1,12 @@
 """Scene generation throughput: frames per second and the cost split against the raw Embree cast.
 
 For each resolution, times the stages of every frame of one default 50 x 50 x 8 m sequence:
-scene update (goods and obstacles at time t), meshing (boxes -> triangles), Embree scene build,
-the cast through whgen's caster, and the shard write (HDF5, gzip) per frame; and, in the same
-run, the bare ``embreex`` cast of exactly the same rays on exactly the same scene. Prints the
-ratio total / raw cast (machines here are shared and noisy: compare ratios, not seconds).
+scene update (goods and obstacles at time t), meshing (boxes -> triangles), the Embree scene
+build and the cast of the depth path (Embree called directly, :mod:`raytrace.embree_direct`),
+and the shard write (HDF5, gzip) per frame; and, in the same run, the bare ``embreex`` cast of
+exactly the same rays on exactly the same scene, and the embreex path the depth map took before
+(``EmbreeCaster`` build + ``first_hit``), checked equal bit for bit. Prints the ratio total /
+raw cast (machines here are shared and noisy: compare ratios, not seconds).
 
     python bench/bench_scenes.py [--frames 200] [--resolutions 128 256]
 """
@@ -18,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from raytrace import EmbreeCaster, check_rays
+from raytrace import EmbreeCaster, check_rays, embree_direct
 from warehouse_gen.config import DatasetConfig, RenderConfig, SequenceConfig, StorageConfig
 from warehouse_gen.generation import sequence_spec
 from warehouse_gen.geometry import RAY_START_ABOVE_M, depth_mesh, down_rays
@@ -35,28 +37,39 @@ def bench(resolution: int, frames: int) -> dict:
     grid = config.grid_spec()
     start_z = config.room.height_m + RAY_START_ABOVE_M
     origins, directions = down_rays(grid, start_z)
-    t = dict.fromkeys(("scene", "mesh", "build", "cast", "raw"), 0.0)
-    for frame in range(frames):
+    t = dict.fromkeys(("scene", "mesh", "build", "cast", "raw", "embreex"), 0.0)
+    down32 = np.array([[0.0, 0.0, -1.0]], dtype=np.float32)
+    for frame in range(-1, frames):  # frame -1 warms the compiled loop and the caches
         t0 = time.perf_counter()
-        scene = spec.scene_at(spec.time_s(frame))
+        scene = spec.scene_at(spec.time_s(max(frame, 0)))
         t1 = time.perf_counter()
         mesh = depth_mesh(scene)
         t2 = time.perf_counter()
+        offset, vertices32 = embree_direct.mesh_local_frame(mesh)
+        direct = embree_direct.DirectEmbreeScene(vertices32, mesh.faces)
+        t3 = time.perf_counter()
+        o32 = (origins - offset).astype(np.float32)
+        far = np.full(len(o32), embree_direct.TFAR_MAX, dtype=np.float32)
+        dist, tri = direct.intersect(o32, down32, far)
+        t4 = time.perf_counter()
         caster = EmbreeCaster(mesh)
         caster.raw_first_hit(*caster.prepare(*check_rays(origins[:1], directions[:1])))  # commit
-        t3 = time.perf_counter()
         hits = caster.first_hit(origins, directions)
-        t4 = time.perf_counter()
-        raw_in = caster.prepare(*check_rays(origins, directions))
         t5 = time.perf_counter()
-        raw = caster.raw_first_hit(*raw_in)
+        raw_in = caster.prepare(*check_rays(origins, directions))
         t6 = time.perf_counter()
-        assert np.array_equal(raw["primID"], hits.triangle)
+        raw = caster.raw_first_hit(*raw_in)
+        t7 = time.perf_counter()
+        assert np.array_equal(raw["primID"], hits.triangle) and np.array_equal(tri, hits.triangle)
+        assert raw["tfar"].tobytes() == dist.tobytes()
+        if frame < 0:
+            continue
         t["scene"] += t1 - t0
         t["mesh"] += t2 - t1
         t["build"] += t3 - t2
         t["cast"] += t4 - t3
-        t["raw"] += t6 - t5
+        t["embreex"] += t5 - t4
+        t["raw"] += t7 - t6
     # The write: one whole shard of the same frames (generation included), minus what was timed.
     with tempfile.TemporaryDirectory() as tmp:
         attrs = dataset_attrs(config, "bench")
@@ -75,6 +88,7 @@ def bench(resolution: int, frames: int) -> dict:
         "end_to_end_ms": 1e3 * end_to_end,
         "frames_per_s": 1.0 / end_to_end,
         "ratio_total_to_raw_cast": end_to_end / per["raw"],
+        "embreex_frames_per_s": 1.0 / (end_to_end - per["build"] - per["cast"] + per["embreex"]),
         "kib_per_frame": shard_bytes / frames / 1024,
     }
 
@@ -87,6 +101,7 @@ def main():
     print(f"whgen scene benchmark: {args.frames} frames of the default warehouse, one process")
     print(
         "res  tris   scene  mesh  build  cast  (raw)  write | ms/frame  frames/s  total/raw  KiB/frame"
+        "  | embreex path: build+cast  frames/s"
     )
     for res in args.resolutions:
         r = bench(res, args.frames)
@@ -95,6 +110,7 @@ def main():
             f"{res:<4} {r['triangles']:<6} {p['scene']:5.2f} {p['mesh']:5.2f} {p['build']:6.2f} "
             f"{p['cast']:5.2f} ({p['raw']:5.2f}) {p['write']:5.2f} | {r['end_to_end_ms']:8.2f} "
             f"{r['frames_per_s']:9.1f} {r['ratio_total_to_raw_cast']:9.2f} {r['kib_per_frame']:9.1f}"
+            f"  | {p['embreex']:22.2f} {r['embreex_frames_per_s']:9.1f}"
         )
 
 

@@ -6,6 +6,8 @@ Both the scene's depth maps and the radio model's obstacle profile are built fro
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .grid import GridSpec
@@ -84,3 +86,44 @@ def plan_cells(points, grid: GridSpec, bounds_m=None):
     row = np.floor((points[:, 1] - grid.y_min_m) / grid.cell_size_m).astype(np.int64)
     ok = (col >= 0) & (col < grid.nx) & (row >= 0) & (row < grid.ny)
     return row[ok] * grid.nx + col[ok], points[ok]
+
+
+@functools.lru_cache(maxsize=8)
+def _down_origins(grid: GridSpec, start_z_m: float) -> np.ndarray:
+    origins = down_rays(grid, start_z_m)[0]
+    origins.flags.writeable = False
+    return origins
+
+
+def mesh_height_below(mesh: TriangleMesh, grid: GridSpec, start_z_m: float) -> np.ndarray:
+    """``height_below(EmbreeCaster(mesh), grid, start_z_m)``, bit for bit, without embreex's
+    per-element copies: the mesh goes to Embree in one copy and the rays are cast in a compiled
+    loop (:mod:`raytrace.embree_direct`); falls back to :class:`~raytrace.embree.EmbreeCaster`
+    where Embree cannot be called directly.
+
+    Returns
+    -------
+    (ny, nx) float64, metres
+        Height of the first surface straight below ``start_z_m`` at each cell centre (0 where
+        a ray hits nothing).
+    """
+    from . import embree_direct
+
+    if not embree_direct.available():
+        from .embree import EmbreeCaster
+
+        return height_below(EmbreeCaster(mesh), grid, start_z_m)
+    origins = _down_origins(grid, float(start_z_m))
+    if not mesh.n_triangles:
+        return np.zeros(grid.shape)
+    offset, vertices32 = embree_direct.mesh_local_frame(mesh)
+    scene = embree_direct.DirectEmbreeScene(vertices32, mesh.faces)
+    o32 = (origins - offset).astype(np.float32)
+    far = np.full(len(o32), embree_direct.TFAR_MAX, dtype=np.float32)
+    distance, triangle = scene.intersect(o32, _DOWN32, far)
+    return np.where(triangle != -1, start_z_m - distance.astype(np.float64), 0.0).reshape(
+        grid.shape
+    )
+
+
+_DOWN32 = np.array([[0.0, 0.0, -1.0]], dtype=np.float32)

@@ -20,6 +20,7 @@ from raytrace import (
     edge_height_map,
     height_below,
     make_caster,
+    mesh_height_below,
     vertical_triangles,
 )
 from warehouse_gen.scene import KINDS, Scene
@@ -35,9 +36,15 @@ def render_depth_mesh(
 ) -> np.ndarray:
     """Depth map of an arbitrary mesh: ``(ny, nx)`` float32 in [0, 1].
 
-    Cells whose ray hits nothing (or only geometry below z = 0) are 0.
+    Cells whose ray hits nothing (or only geometry below z = 0) are 0. ``"embree"`` casts
+    through :func:`raytrace.mesh_height_below` (Embree without embreex's copies, bit for bit
+    the same map as the :class:`raytrace.EmbreeCaster`).
     """
-    height = height_below(make_caster(mesh, backend), grid, room_height_m + RAY_START_ABOVE_M)
+    start_z = room_height_m + RAY_START_ABOVE_M
+    if backend == "embree":
+        height = mesh_height_below(mesh, grid, start_z)
+    else:
+        height = height_below(make_caster(mesh, backend), grid, start_z)
     return np.clip(height / room_height_m, 0.0, 1.0).astype(np.float32)
 
 
