@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .batches import DEFAULT_CACHE_MB, BatchReads
 from .store import DEFAULT_TARGET, LABEL_FIELDS, MANIFEST, file_matches
 from .text import plural
 
@@ -48,8 +49,9 @@ class DatasetStateError(DatasetError):
     does not exist is 2)."""
 
 
-class WhgenDataset:
-    """Map-style dataset over a whgen directory.
+class WhgenDataset(BatchReads):
+    """Map-style dataset over a whgen directory; batched reads (:meth:`get_batch`,
+    ``__getitems__`` for PyTorch, :meth:`batches`) come from :mod:`warehouse_gen.batches`.
 
     Parameters
     ----------
@@ -71,10 +73,14 @@ class WhgenDataset:
         checked against the manifest; a mismatch raises :class:`DatasetError` naming the file.
         Chunk checksums (fletcher32) are checked by HDF5 on every read in any case.
     dtype : numpy dtype of the returned maps (default float32)
+    cache_mb : float, optional
+        Decoded maps this process may keep for batched reads, MiB (default
+        :data:`~warehouse_gen.batches.DEFAULT_CACHE_MB`; 0 reads every batch from the files).
     """
 
     def __init__(self, root, split="train", task="stage1", window=None, label=None,
-                 target_field=None, indices=None, verify="open", dtype=np.float32):  # fmt: skip
+                 target_field=None, indices=None, verify="open", dtype=np.float32,
+                 cache_mb=None):  # fmt: skip
         self.root = Path(root)
         if task not in TASKS:
             raise DatasetError(f"task must be one of {', '.join(TASKS)}, got {task!r}")
@@ -128,8 +134,10 @@ class WhgenDataset:
             if len(idx) and (idx.min() < 0 or idx.max() >= len(self._items)):
                 raise DatasetError(f"indices must lie in [0, {len(self._items)})")
             self._items = self._items[idx]
+        self.cache_mb = DEFAULT_CACHE_MB if cache_mb is None else float(cache_mb)
         self._handles: dict = {}
         self._pid = None
+        self._cache, self._cache_fits = {}, {}
 
     def _setup_label(self, label, target_field):
         sets = self.manifest.get("labels", {})
@@ -189,6 +197,7 @@ class WhgenDataset:
     def __getstate__(self):
         state = dict(self.__dict__)
         state["_handles"], state["_pid"] = {}, None  # h5py handles never cross processes
+        state["_cache"], state["_cache_fits"] = {}, {}  # nor decoded maps
         return state
 
     def __setstate__(self, state):
@@ -283,3 +292,4 @@ class WhgenDataset:
         for f in self._handles.values():
             f.close()
         self._handles = {}
+        self._cache, self._cache_fits = {}, {}
