@@ -22,8 +22,16 @@ from .illumination import (
     label_illumination,
 )
 from .materials import DEFAULT_SHEET_THICKNESS_M, MATERIALS, MaterialError, get_material
-from .radio import check_inputs as check_radio_inputs
 from .thermal import HeatSource, TemperatureMap, ThermalConfig, label_temperature
+
+
+def __getattr__(name):
+    if name == "check_radio_inputs":  # imported on first use, like the radio solver
+        from .radio import check_inputs
+
+        return check_inputs
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "DEFAULT_REFLECTANCE",

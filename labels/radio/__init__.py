@@ -6,7 +6,19 @@ obstacle tops (multiple knife edges) and around their edges (UTD); see docs/radi
 from .channel import CHANNEL_FIELDS, K_FACTOR_RANGE_DB
 from .config import RadioConfig, Transmitter
 from .result import RadioMap
-from .solver import COMPONENTS, check_inputs, label_radio
+
+#: Names of the solver, imported on first use: the solver pulls in numba and scipy.special,
+#: which a process that only reads configs or builds scenes (a scene worker) never needs.
+_SOLVER_NAMES = ("COMPONENTS", "check_inputs", "label_radio")
+
+
+def __getattr__(name):
+    if name in _SOLVER_NAMES:
+        from . import solver
+
+        return getattr(solver, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "CHANNEL_FIELDS",

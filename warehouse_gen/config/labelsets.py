@@ -29,11 +29,10 @@ from labels import (
     Light,
     ThermalConfig,
     check_lights,
-    check_radio_inputs,
     label_illumination,
     label_temperature,
 )
-from labels.radio import RadioConfig, Transmitter, label_radio
+from labels.radio import RadioConfig, Transmitter
 from warehouse_gen.seeding import STREAM_LABEL
 from warehouse_gen.store import label_fields
 
@@ -195,13 +194,17 @@ class RadioLabelConfig(LabelSet):
         }
 
     def check(self, scene, room_size_m) -> None:
-        check_radio_inputs(scene, self.transmitters(room_size_m), self.radio_config())
+        from labels.radio import check_inputs  # the solver loads on first use
+
+        check_inputs(scene, self.transmitters(room_size_m), self.radio_config())
 
     def fields(self) -> dict:
         """The radio maps, and with ``channel`` the channel maps (docs/channel.md)."""
         return label_fields(self.kind, self.channel)
 
     def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
+        from labels.radio import label_radio
+
         r = label_radio(scene, self.transmitters(room_size_m), grid, self.radio_config(),
                         rng=rng, threads=threads)  # fmt: skip
         return {"rss_dbm": r.rss_dbm, "path_gain_db": r.path_gain_db, "rqmap": r.rqmap,

@@ -1,0 +1,24 @@
+"""What a scene worker loads: building a scene shard never imports the radio solver (numba
+kernels, scipy.special: about 2 s of start-up per worker process), which loads on first use."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+
+def test_a_scene_worker_does_not_import_the_radio_solver(tmp_path):
+    code = (
+        "import sys\n"
+        "from tests.conftest import tiny_config\n"
+        "from warehouse_gen.pipeline import ShardTask, build_scene_shard, dataset_attrs\n"
+        "c = tiny_config()\n"
+        f"build_scene_shard(c, ShardTask('train', 0, 1, 0, 2), {str(tmp_path)!r}, dataset_attrs(c, None))\n"
+        "assert 'labels.radio.solver' not in sys.modules, 'scene worker imported the solver'\n"
+        "import labels, labels.radio\n"
+        "assert labels.radio.label_radio.__module__ == 'labels.radio.solver'\n"
+        "assert labels.check_radio_inputs is labels.radio.check_inputs\n"
+        "assert 'labels.radio.solver' in sys.modules\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
