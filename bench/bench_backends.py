@@ -3,7 +3,9 @@ cluster (scheduler and workers started here as separate processes on 127.0.0.1).
 
     python bench/bench_backends.py [--shards 16]
 
-Prints ratios to the 1-process run measured in this run (the machine is shared and noisy).
+Prints ratios to the 1-process run measured in this run (the machine is shared and noisy),
+and where a fresh worker process spends its first seconds: importing whgen, its first frame
+(numba's start and the compiled cast loaded from its cache, Embree's device), a steady frame.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -25,6 +28,20 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def probe_start_up() -> tuple[float, float, float]:
+    """In a fresh process: seconds to import the pipeline, to make the first and a second
+    default frame."""
+    t0 = time.perf_counter()
+    from warehouse_gen.config import DatasetConfig as Config
+    from warehouse_gen.pipeline.samples import make_sample
+
+    t1 = time.perf_counter()
+    make_sample(Config(), 0)
+    t2 = time.perf_counter()
+    make_sample(Config(), 1)
+    return t1 - t0, t2 - t1, time.perf_counter() - t2
 
 
 def timed(config, **kw) -> float:
@@ -75,7 +92,16 @@ def main():
             p.send_signal(signal.SIGINT)
         for p in (work, sched):
             p.wait(timeout=30)
+    code = (
+        "import sys; sys.path.insert(0, %r); import bench_backends as b; print(*b.probe_start_up())"
+    )
+    probe = subprocess.run([sys.executable, "-c", code % str(Path(__file__).parent)],
+                           capture_output=True, text=True, check=True)  # fmt: skip
+    imp, first, steady = map(float, probe.stdout.split())
     print(f"{n} shards of {args.samples_per_shard} default 128 px frames")
+    print(
+        f"a fresh worker: import {imp:.2f} s, first frame {first:.2f} s, then {steady:.3f} s/frame"
+    )
     for label, t in (("1 local process", t1), ("2 local processes", t2), ("dask, 2 workers", td)):
         print(f"{label:<18} {n / t:6.2f} shards/s   ratio to 1 process {t1 / t:5.2f}")
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 #: Decoded maps one process keeps for batched reads, in MiB (per DataLoader worker). The
-#: paper's stage-1 train split (9 000 float16 128 x 128 frames) takes 281 MiB.
+#: paper's stage-1 train split (9 000 128 x 128 frames, kept as float32) takes 562 MiB.
 DEFAULT_CACHE_MB = 1024
 
 
