@@ -48,6 +48,7 @@ _PRIM, _GEOM, _INST, _INST_PRIM = 17, 18, 19, 20
 
 _lib = None
 _device = None
+_device_pid = None
 
 
 def _library():
@@ -100,11 +101,14 @@ def available() -> bool:
 
 
 def _shared_device():
-    global _device
-    if _device is None:
+    """This process's Embree device (a forked child makes its own: Embree's thread pool does
+    not survive a fork)."""
+    global _device, _device_pid
+    if _device is None or _device_pid != os.getpid():
         _device = _library().rtcNewDevice(None)
         if not _device:
             raise RuntimeError("rtcNewDevice failed")
+        _device_pid = os.getpid()
     return _device
 
 

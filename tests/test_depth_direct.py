@@ -4,6 +4,8 @@ the embreex caster it replaces.
 Tolerance: none. Distances, triangle ids and depth maps must be equal bit for bit.
 """
 
+import os
+
 import numpy as np
 import pytest
 
@@ -75,3 +77,26 @@ def test_empty_mesh_and_fallback_give_the_same_heights(monkeypatch):
     monkeypatch.setattr(embree_direct, "available", lambda: False)  # embreex path
     assert mesh_height_below(mesh, grid, z).tobytes() == direct.tobytes()
     assert direct.tobytes() == height_below(EmbreeCaster(mesh), grid, z).tobytes()
+
+
+def _depth_bytes(resolution):
+    config = DatasetConfig(render=RenderConfig(resolution=resolution))
+    spec = sequence_spec(config, 0)
+    return render_depth(spec.scene_at(spec.time_s(3)), config.grid_spec()).tobytes()
+
+
+def test_a_forked_child_renders_with_its_own_device():
+    import multiprocessing
+
+    here = _depth_bytes(32)  # the parent's device exists now
+    parent_device = embree_direct._device
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        child, device_pid, child_pid = pool.apply(_child_render, (32,))
+    assert child == here
+    assert device_pid == child_pid != os.getpid()  # the child made its own device
+    assert embree_direct._device == parent_device
+
+
+def _child_render(resolution):
+    out = _depth_bytes(resolution)
+    return out, embree_direct._device_pid, os.getpid()
