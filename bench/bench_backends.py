@@ -30,18 +30,19 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def probe_start_up() -> tuple[float, float, float]:
-    """In a fresh process: seconds to import the pipeline, to make the first and a second
-    default frame."""
-    t0 = time.perf_counter()
-    from warehouse_gen.config import DatasetConfig as Config
-    from warehouse_gen.pipeline.samples import make_sample
-
-    t1 = time.perf_counter()
-    make_sample(Config(), 0)
-    t2 = time.perf_counter()
-    make_sample(Config(), 1)
-    return t1 - t0, t2 - t1, time.perf_counter() - t2
+#: Run in a fresh interpreter: seconds to import the pipeline, to make the first and a second
+#: default frame (what a new worker process pays before its first shard).
+PROBE = """
+import time
+t0 = time.perf_counter()
+from warehouse_gen.config import DatasetConfig
+from warehouse_gen.pipeline.samples import make_sample
+t1 = time.perf_counter()
+make_sample(DatasetConfig(), 0)
+t2 = time.perf_counter()
+make_sample(DatasetConfig(), 1)
+print(t1 - t0, t2 - t1, time.perf_counter() - t2)
+"""
 
 
 def timed(config, **kw) -> float:
