@@ -4,14 +4,22 @@ Scale (default ``--scale 2``, about 21 minutes on 2 cores): 64 x 64 maps; stage 
 sequences x 100 frames (4 000 frames, 9:1 split by sequence), window 4, 8 epochs; stage 2 on 500
 independent scenes (9:1) labelled with the corner transmitter, fine-tuned from stage 1 for 24
 epochs; few-shot transfer with 50 labelled samples, 60 epochs, with and without pre-training,
-for radio, illumination and temperature. Adam, lr 1e-3, MSE, batch 16, as in the paper (which
-trains 50-100 epochs on 10k / 1k maps of 128 px).
+for radio, illumination and temperature; the paper's out-of-distribution test: the stage-2
+models scored on 100 other scenes with every rack in areas 1 and 4 removed (``mapvit-ood``, 90
+of them scored). Adam, lr 1e-3, MSE, batch 16, as in the paper (which trains 50-100 epochs on
+10k / 1k maps of 128 px).
+
+Every table also scores two baselines that need no geometry
+(:mod:`warehouse_gen.train.priors`): the position prior (the per-cell mean of the training
+labels) and the free-space prior (Friis from the transmitter, rescaled by a line fitted on
+the training labels; radio only), and the script reports per label set the share of the label
+variance not explained by the per-position mean.
 
     python bench/reproduce.py --out out/reproduce [--scale 2] [--resolution 64]
 
 ``--scale`` multiplies the base sizes (20 sequences x 50 frames, 250 scenes) and epochs (4, 12,
-30); ``--scale 1`` takes about 5 minutes, larger scales suit a GPU machine. Prints the tables and
-writes ``results.json``.
+30); larger scales suit a GPU machine. Prints the tables and writes ``results.json`` (after
+each step) and the trained models under ``checkpoints/``.
 """
 
 from __future__ import annotations
@@ -26,12 +34,18 @@ import torch
 from warehouse_gen.config import resolve_preset
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest
+from warehouse_gen.train.checkpoint import save_checkpoint
 from warehouse_gen.train.loop import evaluate, train
+from warehouse_gen.train.priors import score_priors, stage1_position_prior
 
 PAPER = {
     "stage1": {"vit": 29.01, "cnn": 27.53, "mlp": 24.06},
     "stage2": {"vit": 21.00, "cnn": 20.36, "mlp": 19.69},
+    "ood": {"vit": 14.50, "cnn": 14.06},
 }
+#: Label set of each few-shot task.
+FEWSHOT = (("radio", "tx-corner"), ("light", "light"), ("heat", "heat"))
+PRIORS = ("position", "free_space")
 
 
 def build(out: Path, scale: float, res: int, workers: int):
@@ -48,7 +62,15 @@ def build(out: Path, scale: float, res: int, workers: int):
     sets = resolve_label_sets(m, kinds=["radio", "light", "heat"])
     sets = {k: v for k, v in sets.items() if k in ("tx-corner", "light", "heat")}
     label_dataset(s2, sets, workers=workers)
-    return s1, s2
+    # the paper's OOD test: other scenes, racks removed in areas 1 and 4; 90 % of them scored
+    ood = out / "ood"
+    cfg3 = resolve_preset("mapvit-ood", [f"sequences.scenes={max(20, int(50 * scale))}",
+                                         "sequences.test_fraction=0.9",
+                                         f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
+    generate_dataset(cfg3, ood, preset="mapvit-ood", workers=workers)
+    m = read_manifest(ood)
+    label_dataset(ood, resolve_label_sets(m, kinds=["radio"]), workers=workers)
+    return s1, s2, ood
 
 
 def main():
@@ -60,64 +82,99 @@ def main():
     args = ap.parse_args()
     torch.set_num_threads(args.workers)
     t0 = time.time()
-    s1, s2 = build(args.out, args.scale, args.resolution, args.workers)
+    s1, s2, ood = build(args.out, args.scale, args.resolution, args.workers)
+    results = {"scale": vars(args) | {"out": str(args.out)}, "stage1": {}, "stage2": {},
+               "ood": {}, "fewshot": {}, "unexplained_fraction": {}, "seconds_at": {}}  # fmt: skip
+    results["seconds_at"]["data"] = time.time() - t0
     print(f"data ready in {time.time() - t0:.0f} s", flush=True)
+    run(args, results, s1, s2, ood, t0)
+    print_tables(results)
+
+
+def _log(results, key, r, t0):
+    results["seconds_at"][key] = time.time() - t0
+    psnr = r["global"]["psnr_db"]
+    print(f"{key}: PSNR {psnr:.2f} dB ({time.time() - t0:.0f} s)", flush=True)
+
+
+def _save(args, results):
+    (args.out / "results.json").write_text(json.dumps(results, indent=1))
+
+
+def run(args, results, s1, s2, ood, t0):
     e1, e2, ef = (max(1, round(e * args.scale)) for e in (4, 12, 30))
-    results = {
-        "scale": vars(args) | {"out": str(args.out)},
-        "stage1": {},
-        "stage2": {},
-        "fewshot": {},
-    }
+    ckpt = args.out / "checkpoints"
+    # the priors and the variance not explained by position: no training, so first
+    results["stage1"]["position"] = stage1_position_prior(s1)
+    for task, label in FEWSHOT:
+        p = score_priors(s2, task, label)
+        results["unexplained_fraction"][label] = {
+            "train": p["unexplained_fraction"], "test": p["unexplained_fraction_test"]}  # fmt: skip
+        if task == "radio":
+            results["stage2"] |= {k: p[k] for k in PRIORS}
+            q = score_priors(s2, task, label, test_directory=ood)
+            results["ood"] |= {k: q[k] for k in PRIORS}
+        f = score_priors(s2, task, label, limit=50)
+        for k in PRIORS:
+            if f[k] is not None:
+                results["fewshot"][f"{task}/{k}"] = f[k]
+    _save(args, results)
     pre = {}
     for name in ("vit", "cnn", "mlp"):
         pre[name] = train(name, s1, "stage1", window=4, epochs=e1, batch_size=16, seed=0)
-        r = evaluate(*pre[name], s1)
-        results["stage1"][name] = r
-        print(
-            f"stage1 {name}: PSNR {r['global']['psnr_db']:.2f} dB ({time.time() - t0:.0f} s)",
-            flush=True,
-        )
+        save_checkpoint(ckpt / f"{name}-stage1.pt", *pre[name])
+        results["stage1"][name] = r = evaluate(*pre[name], s1)
+        _log(results, f"stage1 {name}", r, t0)
+    _save(args, results)
     for name in ("vit", "cnn", "mlp"):
         tuned = train(
             name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label="tx-corner"
         )
-        r = evaluate(*tuned, s2)
-        results["stage2"][name] = r
-        print(
-            f"stage2 {name}: PSNR {r['global']['psnr_db']:.2f} dB ({time.time() - t0:.0f} s)",
-            flush=True,
-        )
-    for task, label in (("radio", "tx-corner"), ("light", "light"), ("heat", "heat")):
+        save_checkpoint(ckpt / f"{name}-stage2.pt", *tuned)
+        results["stage2"][name] = r = evaluate(*tuned, s2)
+        _log(results, f"stage2 {name}", r, t0)
+        results["ood"][name] = r = evaluate(*tuned, ood)
+        _log(results, f"ood {name}", r, t0)
+        _save(args, results)
+    for task, label in FEWSHOT:
         for init in ("pretrained", "scratch"):
             kw = {"init": pre["vit"]} if init == "pretrained" else {"window": 4}
             model = train(
                 "vit", s2, task, epochs=ef, batch_size=16, limit=50, label=label, seed=0, **kw
             )
-            r = evaluate(*model, s2)
-            results["fewshot"][f"{task}/{init}"] = r
-            print(
-                f"fewshot {task} {init}: PSNR {r['global']['psnr_db']:.2f} dB ({time.time() - t0:.0f} s)",
-                flush=True,
-            )
+            results["fewshot"][f"{task}/{init}"] = r = evaluate(*model, s2)
+            _log(results, f"fewshot {task} {init}", r, t0)
     results["seconds"] = time.time() - t0
-    (args.out / "results.json").write_text(json.dumps(results, indent=1))
+    _save(args, results)
+
+
+def _row(r, regions):
+    return " ".join(f"{r[k]['psnr_db']:6.2f}" for k in regions)
+
+
+def print_tables(results):
+    areas = ["global"] + [f"area{i}" for i in range(1, 6)]
     print("\nstage 1 PSNR [dB]   whgen   paper")
-    for n in ("vit", "cnn", "mlp"):
-        print(
-            f"  {n:<16} {results['stage1'][n]['global']['psnr_db']:6.2f}  {PAPER['stage1'][n]:6.2f}"
-        )
-    print("stage 2 RQMap PSNR [dB], global and areas 1-5   (paper global)")
-    for n in ("vit", "cnn", "mlp"):
-        r = results["stage2"][n]
-        areas = " ".join(f"{r[f'area{i}']['psnr_db']:6.2f}" for i in range(1, 6))
-        print(f"  {n:<4} {r['global']['psnr_db']:6.2f} | {areas}   ({PAPER['stage2'][n]:.2f})")
-    print("few-shot (50 samples, ViT) PSNR [dB]: pretrained / scratch")
-    for task in ("radio", "light", "heat"):
-        a = results["fewshot"][f"{task}/pretrained"]["global"]["psnr_db"]
-        b = results["fewshot"][f"{task}/scratch"]["global"]["psnr_db"]
-        print(f"  {task:<6} {a:6.2f} / {b:6.2f}")
-    print(f"total {results['seconds']:.0f} s")
+    for n in ("vit", "cnn", "mlp", "position"):
+        paper = PAPER["stage1"].get(n)
+        print(f"  {n:<10} {results['stage1'][n]['global']['psnr_db']:6.2f}  "
+              f"{'' if paper is None else f'{paper:6.2f}'}")  # fmt: skip
+    for key, title in (("stage2", "stage 2 RQMap"), ("ood", "OOD (racks removed in areas 1, 4)")):
+        print(f"{title} PSNR [dB], global and areas 1-5   (paper global)")
+        for n in ("vit", "cnn", "mlp", *PRIORS):
+            paper = PAPER[key].get(n)
+            print(f"  {n:<10} {_row(results[key][n], areas)}"
+                  f"{'' if paper is None else f'   ({paper:.2f})'}")  # fmt: skip
+    print("few-shot (50 samples, ViT) PSNR [dB]: pretrained / scratch / position / free space")
+    for task, _ in FEWSHOT:
+        cells = [results["fewshot"].get(f"{task}/{k}") for k in ("pretrained", "scratch", *PRIORS)]
+        print("  " + f"{task:<6} " + " / ".join("-" if c is None else f"{c['global']['psnr_db']:6.2f}"
+                                               for c in cells))  # fmt: skip
+    print("label variance not explained by the per-position mean (train / test split)")
+    for label, u in results["unexplained_fraction"].items():
+        print(f"  {label:<10} {100 * u['train']:5.1f} % / {100 * u['test']:5.1f} %")
+    if "seconds" in results:
+        print(f"total {results['seconds']:.0f} s")
 
 
 if __name__ == "__main__":
