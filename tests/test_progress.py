@@ -82,7 +82,8 @@ def test_piped_train_prints_every_epoch_and_writes_its_csv(dataset, tmp_path):
     with open(ck.with_suffix(".csv"), newline="") as f:
         rows = list(csv.DictReader(f))
     assert [r["epoch"] for r in rows] == ["1", "2", "3"]
-    assert list(rows[0]) == ["epoch", "loss", "test_mse", "test_psnr_db", "seconds"]
+    assert list(rows[0]) == ["epoch", "loss", "test_mse", "test_psnr_db", "val_mse", "val_psnr_db",
+                             "seconds"]  # fmt: skip
     for line, row in zip(printed, rows):
         assert float(row["loss"]) == pytest.approx(float(line[2]), abs=1e-5)
         assert float(row["test_mse"]) == pytest.approx(float(line[3]), abs=1e-5)

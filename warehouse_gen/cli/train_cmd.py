@@ -9,7 +9,7 @@ import click
 
 from warehouse_gen.loader import DatasetError
 from warehouse_gen.store import read_manifest
-from warehouse_gen.train.tasks import TASKS
+from warehouse_gen.train.tasks import DEVICES, TASKS
 
 from .options import BadInput, json_option, translate_errors
 from .progress import stderr_is_terminal
@@ -60,6 +60,19 @@ def _torch():
               help="Seed of the initial weights and of the epoch orders.")  # fmt: skip
 @click.option("--overwrite", is_flag=True,
               help="Replace an existing checkpoint (and its history CSV).")  # fmt: skip
+@click.option("--device", type=click.Choice(list(DEVICES)), default="auto", show_default=True,
+              help="Where to train: auto picks cuda, then mps, then cpu.")  # fmt: skip
+@click.option("--workers", type=click.IntRange(min=0), default=0, show_default=True,
+              help="DataLoader worker processes (the weights do not depend on it).")  # fmt: skip
+@click.option("--val-fraction", type=click.FloatRange(0, 1, max_open=True), default=0.0,
+              show_default=True,
+              help="Hold out the last sequences of the training split (this share of them) "
+                   "as a validation split scored after every epoch.")  # fmt: skip
+@click.option("--amp/--no-amp", default=None,
+              help="Mixed precision (float16 autocast + gradient scaling); default: on CUDA only.")  # fmt: skip
+@click.option("--resume", "resume_path", type=click.Path(dir_okay=False), default=None,
+              help="Go on from this checkpoint (its weights, optimizer state and epoch) up to "
+                   "--epochs; every epoch rewrites --out, so an interrupted run resumes from it.")  # fmt: skip
 @translate_errors
 def train(
     directory,
@@ -75,6 +88,11 @@ def train(
     label,
     seed,
     overwrite,
+    device,
+    workers,
+    val_fraction,
+    amp,
+    resume_path,
 ):
     """Train a backbone on DIRECTORY and save a checkpoint (state dict + JSON config).
 
@@ -88,23 +106,34 @@ def train(
     from warehouse_gen.train.checkpoint import (
         history_path,
         load_checkpoint,
+        load_training_state,
+        read_history,
         save_checkpoint,
         write_history,
     )
     from warehouse_gen.train.loop import train as run_train
 
     read_manifest(directory)  # no such dataset (2) or a damaged manifest (1), before any work
-    if Path(out_path).exists() and not overwrite:
+    resuming_in_place = resume_path is not None and Path(resume_path) == Path(out_path)
+    if Path(out_path).exists() and not overwrite and not resuming_in_place:
         raise click.ClickException(f"{out_path}: exists; pass --overwrite to replace it")
+    if resume_path and init_path:
+        raise BadInput("--resume and --init exclude each other (a resumed run keeps its start)")
     history = history_path(out_path)
     if history == Path(out_path):
         raise BadInput(f"--out {out_path}: a checkpoint cannot be a .csv file (its history is)")
     try:
         init = load_checkpoint(init_path) if init_path else None
+        resume = None
+        if resume_path:
+            resume = (*load_checkpoint(resume_path), load_training_state(resume_path))
     except ValueError as err:
         raise BadInput(str(err)) from None
     terminal = stderr_is_terminal()
     bar, rows = {}, []
+    if resume is not None:  # the history so far, from the checkpoint's CSV where there is one
+        rows = [r for r in read_history(history_path(resume_path))
+                if r["epoch"] <= resume[2]["epoch"]]  # fmt: skip
 
     def show_loss(loss):
         # click draws the bar (and asks for its item) before the first step has a loss
@@ -127,10 +156,16 @@ def train(
         click.echo(format_epoch(stats), err=True)
         write_history(history, rows)
 
+    def on_checkpoint(model, config, state):
+        save_checkpoint(out_path, model, {**config, "dataset": str(directory)}, state)
+
     try:
         model, config = run_train(model_name, directory, task, window=window, epochs=epochs,
                                   batch_size=batch_size, lr=lr, seed=seed, init=init, limit=limit,
-                                  label=label, on_step=on_step, on_epoch=on_epoch)  # fmt: skip
+                                  label=label, device=device, workers=workers,
+                                  val_fraction=val_fraction, amp=amp, resume=resume,
+                                  on_step=on_step, on_epoch=on_epoch,
+                                  on_checkpoint=on_checkpoint)  # fmt: skip
     except DatasetError:
         raise  # translate_errors: a damaged dataset (1) or a missing split (2)
     except ValueError as err:
@@ -138,8 +173,6 @@ def train(
     finally:
         if "bar" in bar:
             bar["bar"].__exit__(None, None, None)
-    config["dataset"] = str(directory)
-    save_checkpoint(out_path, model, config)
     click.echo(
         f"{model_name} ({config['params']} parameters) trained on {config['train_samples']} samples "
         f"-> {out_path} (history {history})",
@@ -154,6 +187,8 @@ def format_epoch(stats: dict) -> str:
         if stats.get("test_mse") is not None
         else "no test split"
     )
+    if stats.get("val_mse") is not None:
+        test += f", val MSE {stats['val_mse']:.5f} (PSNR {stats['val_psnr_db']:.2f} dB)"
     return (
         f"epoch {stats['epoch']}/{stats['epochs']}: loss {stats['loss']:.5f}, {test}, "
         f"{stats['seconds']:.1f} s"

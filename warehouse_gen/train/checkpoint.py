@@ -10,12 +10,20 @@ import torch
 from .models import build_model
 
 
-def save_checkpoint(path, model, config: dict) -> None:
+def save_checkpoint(path, model, config: dict, state: dict | None = None) -> None:
     """Write ``{"state_dict": ..., "config_json": "..."}`` atomically (the store's protocol:
-    :func:`warehouse_gen.store.replaced_atomically`)."""
+    :func:`warehouse_gen.store.replaced_atomically`).
+
+    ``state``: the training state ``train(on_checkpoint=...)`` hands over (``epoch``,
+    ``optimizer``, ``scaler``, ``torch_rng``), stored as ``training_state`` so that
+    ``whgen train --resume`` can go on (tensors and plain values only: still
+    ``weights_only``-loadable).
+    """
     from warehouse_gen.store import replaced_atomically
 
     body = {"state_dict": model.state_dict(), "config_json": json.dumps(config, sort_keys=True)}
+    if state is not None:
+        body["training_state"] = state
     with replaced_atomically(path) as tmp:
         torch.save(body, tmp)
 
@@ -80,8 +88,23 @@ def load_checkpoint(path):
     return model, config
 
 
+def load_training_state(path) -> dict:
+    """The training state saved with a checkpoint (``epoch``, ``optimizer``, ...).
+
+    Raises ValueError when the checkpoint holds none (one written by ``whgen train`` before
+    it saved them, or by :func:`save_checkpoint` without ``state``).
+    """
+    load_checkpoint(path)  # the same refusals for files that are no checkpoint
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    state = blob.get("training_state")
+    if not isinstance(state, dict) or "epoch" not in state or "optimizer" not in state:
+        raise ValueError(f"{path}: a checkpoint without a training state; cannot resume it")
+    return state
+
+
 #: Columns of the per-epoch history written next to a checkpoint.
-HISTORY_COLUMNS = ("epoch", "loss", "test_mse", "test_psnr_db", "seconds")
+HISTORY_COLUMNS = ("epoch", "loss", "test_mse", "test_psnr_db", "val_mse", "val_psnr_db",
+                   "seconds")  # fmt: skip
 
 
 def history_path(checkpoint) -> Path:
@@ -105,6 +128,22 @@ def write_history(path, rows: list[dict]) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     write_bytes_atomic(path, buf.getvalue().encode("utf-8"))
+
+
+def read_history(path) -> list[dict]:
+    """The rows of a history CSV (``epoch`` int, the rest float or None); [] without one."""
+    import csv
+
+    path = Path(path)
+    if not path.is_file():
+        return []
+    rows = []
+    with open(path, newline="", encoding="utf-8") as f:
+        for raw in csv.DictReader(f):
+            row = {c: (float(v) if v not in ("", None) else None) for c, v in raw.items()}
+            row["epoch"] = int(row["epoch"])
+            rows.append(row)
+    return rows
 
 
 def _cell(value) -> str:

@@ -11,6 +11,7 @@ import torch
 from warehouse_gen.loader import WhgenDataset
 from warehouse_gen.torchdata import TorchDataset
 
+from .hardware import amp_enabled, autocast, grad_scaler, resolve_device
 from .metrics import evaluate_maps
 from .models import build_model, n_params
 from .tasks import TASK_TARGETS, TASKS
@@ -73,10 +74,16 @@ def train(
     label: str | None = None,
     width: float = 1.0,
     eval_split: str | None = "test",
+    device: str = "auto",
+    workers: int = 0,
+    val_fraction: float = 0.0,
+    amp: bool | None = None,
+    resume: tuple | None = None,
     on_step: Callable[[int, int, float], None] | None = None,
     on_epoch: Callable[[dict], None] | None = None,
+    on_checkpoint: Callable[[object, dict, dict], None] | None = None,
 ):
-    """Train one model; returns ``(model, config)``.
+    """Train one model; returns ``(model, config)`` (the model on the CPU).
 
     ``init`` = ``(model, config)`` of a checkpoint to start from (fine-tuning from the geometry
     foundation model); otherwise from scratch. Adam, MSE (over valid cells for labels).
@@ -87,17 +94,57 @@ def train(
         Split scored after every epoch (global MSE and PSNR over valid cells); None, or a
         dataset without that split, skips it. Scoring draws no random numbers, so the trained
         weights do not depend on it.
+    device : {"auto", "cpu", "cuda", "cuda:N", "mps"}
+        ``auto`` picks CUDA, then MPS, then the CPU (:func:`.hardware.resolve_device`).
+    workers : int
+        DataLoader worker processes (0 reads in this process). The batches, and so the
+        weights, do not depend on it.
+    val_fraction : float in [0, 1)
+        Share of the training split's sequences (the last ones, so the split is the same for
+        every seed and ``limit``) held out as a validation split, scored after every epoch
+        (``val_mse``, ``val_psnr_db``) and never trained on; ``limit`` then counts the rest.
+    amp : bool or None
+        Mixed precision (float16 autocast, gradient scaling); None: on CUDA only.
+    resume : tuple, optional
+        ``(model, config, state)`` of a checkpoint written with a training state
+        (:func:`.checkpoint.load_training_state`): training goes on from its epoch with its
+        optimizer (and scaler and RNG) state, up to ``epochs`` in all. The other arguments
+        must describe the same run. ``train(epochs=2)`` and ``train(epochs=1)`` resumed to
+        2 give the same weights (tested on the CPU).
     on_step : callable(step, total_steps, loss), optional
     on_epoch : callable(dict), optional
         Called after each epoch with ``epoch`` (1-based), ``epochs``, ``loss`` (mean training
-        loss of the epoch), ``test_mse`` and ``test_psnr_db`` (None without ``eval_split``)
-        and ``seconds`` (wall time of the epoch, scoring included).
+        loss of the epoch), ``test_mse`` and ``test_psnr_db`` (None without ``eval_split``),
+        ``val_mse`` and ``val_psnr_db`` (None without ``val_fraction``) and ``seconds`` (wall
+        time of the epoch, scoring included).
+    on_checkpoint : callable(model, config, state), optional
+        Called after each epoch with what :func:`.checkpoint.save_checkpoint` needs to write
+        a checkpoint that ``resume`` continues from.
     """
+    if not 0 <= val_fraction < 1:
+        raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction!r}")
+    if workers < 0:
+        raise ValueError(f"workers must be >= 0, got {workers!r}")
+    dev = resolve_device(device)
+    use_amp = amp_enabled(dev, amp)
     torch.manual_seed(seed)
-    ds = task_dataset(directory, task, "train", window, label, limit)
+    ds = task_dataset(directory, task, "train", window, label)
+    ds, val_ds = carve_validation(ds, val_fraction)
+    if limit is not None:
+        ds = ds.subset(range(min(int(limit), len(ds))))
     test_ds = _split_dataset(directory, task, eval_split, window, ds.label)
     size = int(ds.grid["nx"])
-    if init is not None:
+    start = 0
+    if resume is not None:
+        model, base, state = resume
+        _check_resume(base, model_name, task, ds.label, batch_size, lr, seed)
+        in_channels, start = base["in_channels"], int(state["epoch"])
+        if start >= epochs:
+            raise ValueError(
+                f"--resume: the checkpoint has trained {start} epochs already; "
+                f"pass --epochs above {start}"
+            )
+    elif init is not None:
         model, base = init
         if base["model"] != model_name:
             raise ValueError(f"--init is a {base['model']} checkpoint, not {model_name}")
@@ -105,45 +152,17 @@ def train(
     else:
         in_channels = window
         model = build_model(model_name, in_channels, size, width)
+    model = model.to(dev)
     tds = TorchDataset(ds)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
-    steps = 0
-    total = epochs * int(np.ceil(len(ds) / batch_size))
-    model.train()
-    for epoch in range(epochs):
-        t0 = time.perf_counter()
-        losses = []
-        order = [int(i) for i in ds.epoch_order(seed, epoch)]
-        loader = torch.utils.data.DataLoader(
-            tds, batch_size=batch_size, sampler=order, num_workers=0
-        )
-        for batch in loader:
-            x = _inputs(batch, in_channels)
-            y = _target(batch, task).unsqueeze(1)
-            pred = model(x)
-            if "valid" in batch:
-                m = batch["valid"].unsqueeze(1).float()
-                loss = ((pred - y) ** 2 * m).sum() / m.sum().clamp(min=1.0)
-            else:
-                loss = torch.mean((pred - y) ** 2)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            steps += 1
-            losses.append(loss.item())
-            if on_step:
-                on_step(steps, total, losses[-1])
-        if on_epoch:
-            scores = _score(model, test_ds, in_channels, task) if test_ds is not None else None
-            model.train()
-            on_epoch({
-                "epoch": epoch + 1,
-                "epochs": epochs,
-                "loss": float(np.mean(losses)) if losses else float("nan"),
-                "test_mse": scores["global"]["mse"] if scores else None,
-                "test_psnr_db": scores["global"]["psnr_db"] if scores else None,
-                "seconds": time.perf_counter() - t0,
-            })  # fmt: skip
+    scaler = grad_scaler(use_amp)
+    if resume is not None:
+        opt.load_state_dict(state["optimizer"])
+        if use_amp and state.get("scaler"):
+            scaler.load_state_dict(state["scaler"])
+        torch.set_rng_state(state["torch_rng"])
+    per_epoch = int(np.ceil(len(ds) / batch_size))
+    steps, total = start * per_epoch, epochs * per_epoch
     config = {
         "model": model_name,
         "task": task,
@@ -157,10 +176,93 @@ def train(
         "lr": lr,
         "seed": seed,
         "train_samples": len(ds),
+        "val_fraction": val_fraction,
+        "val_samples": 0 if val_ds is None else len(val_ds),
         "init": None if init is None else init[1].get("task"),
         "params": n_params(model),
     }
-    return model, config
+    if resume is not None:
+        config["init"] = resume[1].get("init")
+    model.train()
+    for epoch in range(start, epochs):
+        t0 = time.perf_counter()
+        losses = []
+        order = [int(i) for i in ds.epoch_order(seed, epoch)]
+        loader = torch.utils.data.DataLoader(tds, batch_size=batch_size, sampler=order,
+                                             num_workers=workers)  # fmt: skip
+        for batch in loader:
+            x = _inputs(batch, in_channels).to(dev, non_blocking=True)
+            y = _target(batch, task).unsqueeze(1).to(dev, non_blocking=True)
+            with autocast(dev, use_amp):
+                pred = model(x)
+            pred = pred.float()
+            if "valid" in batch:
+                m = batch["valid"].unsqueeze(1).float().to(dev, non_blocking=True)
+                loss = ((pred - y) ** 2 * m).sum() / m.sum().clamp(min=1.0)
+            else:
+                loss = torch.mean((pred - y) ** 2)
+            opt.zero_grad()
+            scaler.scale(loss).backward()
+            scaler.step(opt)
+            scaler.update()
+            steps += 1
+            losses.append(loss.item())
+            if on_step:
+                on_step(steps, total, losses[-1])
+        if on_epoch:
+            scores = _score(model, test_ds, in_channels, task) if test_ds is not None else None
+            val = _score(model, val_ds, in_channels, task) if val_ds is not None else None
+            model.train()
+            on_epoch({
+                "epoch": epoch + 1,
+                "epochs": epochs,
+                "loss": float(np.mean(losses)) if losses else float("nan"),
+                "test_mse": scores["global"]["mse"] if scores else None,
+                "test_psnr_db": scores["global"]["psnr_db"] if scores else None,
+                "val_mse": val["global"]["mse"] if val else None,
+                "val_psnr_db": val["global"]["psnr_db"] if val else None,
+                "seconds": time.perf_counter() - t0,
+            })  # fmt: skip
+        if on_checkpoint:
+            state = {"epoch": epoch + 1, "optimizer": opt.state_dict(),
+                     "scaler": scaler.state_dict() if use_amp else {},
+                     "torch_rng": torch.get_rng_state()}  # fmt: skip
+            on_checkpoint(model, config, state)
+    return model.cpu(), config
+
+
+def _check_resume(base, model_name, task, label, batch_size, lr, seed):
+    """Refuse to resume a checkpoint into a different run (ValueError naming the key)."""
+    want = {"model": model_name, "task": task, "label": label, "batch_size": batch_size,
+            "lr": lr, "seed": seed}  # fmt: skip
+    for key, value in want.items():
+        if base.get(key) != value:
+            raise ValueError(
+                f"--resume: the checkpoint was trained with {key}={base.get(key)!r}, "
+                f"this run has {key}={value!r}"
+            )
+
+
+def carve_validation(ds: WhgenDataset, fraction: float):
+    """``(train, val)``: the last ``ceil(fraction * sequences)`` sequences of ``ds`` as the
+    validation view (None for ``fraction`` 0), the rest as training; deterministic (no draw),
+    disjoint by sequence (stage-1 windows of one sequence never straddle the two)."""
+    if fraction <= 0:
+        return ds, None
+    seq = sequence_ids(ds)
+    uniq = np.unique(seq)
+    n_val = int(np.ceil(fraction * len(uniq)))
+    if n_val >= len(uniq):
+        raise ValueError(
+            f"val_fraction={fraction} leaves no training sequence ({len(uniq)} in the split)"
+        )
+    held = np.isin(seq, uniq[len(uniq) - n_val :])
+    return ds.subset(np.nonzero(~held)[0]), ds.subset(np.nonzero(held)[0])
+
+
+def sequence_ids(ds: WhgenDataset) -> np.ndarray:
+    """(len(ds),) int64: the sequence of every item (from its sample index; nothing read)."""
+    return np.asarray(ds._items, np.int64) // int(ds.manifest["frames_per_sequence"])
 
 
 def _split_dataset(directory, task, split, window, label):
@@ -190,13 +292,14 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
 @torch.no_grad()
 def _score(model, ds, in_channels: int, task: str) -> dict:
     model.eval()
+    dev = next(model.parameters()).device
     preds, targets, valid = [], [], []
     t = 0.0
     loader = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=16, num_workers=0)
     for batch in loader:
-        x = _inputs(batch, in_channels)
+        x = _inputs(batch, in_channels).to(dev)
         t0 = time.perf_counter()
-        p = model(x)[:, 0]
+        p = model(x)[:, 0].float().cpu()
         t += time.perf_counter() - t0
         preds.append(p.numpy())
         targets.append(_target(batch, task).numpy())

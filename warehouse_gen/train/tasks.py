@@ -10,3 +10,6 @@ TASKS = {"stage1": None, "radio": "radio", "light": "light", "heat": "heat",
 #: learns ``clip(map / scale, 0, 1)`` (scores are PSNR on that scale): the RMS delay spread
 #: over 100 ns (warehouse spreads are some 10-60 ns).
 TASK_TARGETS = {"delay_spread": ("delay_spread_s", 100e-9)}
+
+#: Where training runs (``--device``); ``auto`` picks cuda, then mps, then cpu.
+DEVICES = ("auto", "cpu", "cuda", "mps")
