@@ -51,6 +51,29 @@ presets:
     labels:
       tx-corner: {tx: [corner]}
 
+  mapvit-stage2-diverse:
+    <<: *stage2
+    description: "diverse layouts: like mapvit-stage2, but every base scene draws its rack rows, bays, levels, row direction (x or y), aisle and corridor widths, block (and corridor) position and rack material"
+    seed: 5
+    layouts: &diverse
+      rows: [3, 9]
+      bays: [3, 7]
+      levels: [2, 5]
+      aisle_width_m: [2.5, 5.0]
+      corridor_width_m: [3.0, 7.0]
+      orientations: [x, y]
+      rack_materials: [metal, wood]
+      shift_block: true
+
+  mapvit-stage1-diverse:
+    description: "stage-1 sequences on the layouts of mapvit-stage2-diverse (50 sequences x 200 frames), 9:1 split by sequence"
+    seed: 6
+    sequences: {scenes: 50, frames: 200, dt_s: 1.0, test_fraction: 0.1}
+    goods: {noise_std: 0.01}
+    render: {resolution: 128, dtype: float16}
+    storage: {samples_per_shard: 500}
+    layouts: *diverse
+
   fewshot:
     description: "transfer experiments: 60 independent scenes (50 train + 10 test), as in the paper's 50-sample runs"
     seed: 4

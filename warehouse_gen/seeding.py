@@ -13,6 +13,7 @@ STREAM_SCENE = 0  # base scene b: layout draws, goods phases and materials, obst
 STREAM_VARIANT = 1  # augmentation variant v of base scene b
 STREAM_SAMPLE = 2  # per-frame draws of global sample i (fill noise)
 STREAM_LABEL = 3  # label draws of global sample i (the SBR ray-lattice rotation)
+STREAM_LAYOUT = 4  # layout draws of base scene b (the ``layouts`` section; diverse presets)
 
 
 def seed_sequence(root_seed: int, *key: int) -> np.random.SeedSequence:
@@ -42,3 +43,8 @@ def sample_seed(root_seed: int, sample_index: int) -> np.uint64:
 def label_rng(root_seed: int, sample_index: int) -> np.random.Generator:
     """Generator of the label draws (Monte-Carlo parts) of global sample ``sample_index``."""
     return np.random.default_rng(seed_sequence(root_seed, STREAM_LABEL, sample_index))
+
+
+def layout_rng(root_seed: int, base: int) -> np.random.Generator:
+    """Generator of the layout draws of base scene ``base`` (``layouts`` section)."""
+    return np.random.default_rng(seed_sequence(root_seed, STREAM_LAYOUT, base))

@@ -7,12 +7,14 @@ defaults of its sections (:mod:`warehouse_gen.config.sections`), which describe 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 from warehouse_gen.store.schema import LABEL_NAME
 
 from .base import Config
 from .labelsets import LabelSetConfig
+from .layouts import FLOAT_RANGES, INT_RANGES, LayoutsConfig
 from .sections import (
     DEFAULT_AREAS,
     AugmentConfig,
@@ -42,6 +44,7 @@ class DatasetConfig(Config):
     )
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     ood: OODConfig = field(default_factory=OODConfig)
+    layouts: LayoutsConfig = field(default_factory=LayoutsConfig)
     sequences: SequenceConfig = field(default_factory=SequenceConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
     storage: StorageConfig = field(default_factory=StorageConfig)
@@ -54,6 +57,7 @@ class DatasetConfig(Config):
             if not LABEL_NAME.match(name):
                 yield f"labels.{name}", "label-set names may hold letters, digits, '-' and '_' only"
         yield from self._fit_problems()
+        yield from self._layout_problems()
         for name, (x0, y0, x1, y1) in self.areas.items():
             if not (0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1):
                 yield (
@@ -147,6 +151,44 @@ class DatasetConfig(Config):
             longest = max(room.size_x_m, room.size_y_m)
             if kind.length_m + 2 * self.obstacles.clearance_m > longest:
                 yield f"obstacles.{kind_name}", "is longer than the room"
+
+    def _layout_problems(self):
+        lay = self.layouts
+        if not lay.enabled:
+            return
+        if "y" in lay.orientations and self.ood.remove_racks_in:
+            yield "layouts.orientations", "rows along y cannot be combined with ood.remove_racks_in"
+        # the smallest draw must fit, or no draw ever will
+        smallest = self.with_layout({k: getattr(lay, k)[0] for k in INT_RANGES + FLOAT_RANGES
+                                     if getattr(lay, k)}, problems=True)  # fmt: skip
+        for key, message in smallest:
+            yield f"layouts ({key})", f"the smallest draw does not fit: {message}"
+
+    def to_dict(self) -> dict:
+        """Plain data; an unused ``layouts`` section is left out (so the stored configuration,
+        and every byte of existing presets' datasets, stays what it was before it existed)."""
+        out = super().to_dict()
+        if not self.layouts.enabled:
+            out.pop("layouts")
+        return out
+
+    def with_layout(self, racks: dict, swap_room: bool = False, problems: bool = False):
+        """This configuration with ``racks`` fields replaced (and the room's x and y swapped):
+        the per-scene configuration of a drawn layout. With ``problems`` the list of
+        ``(key, message)`` it has instead (empty when it is valid)."""
+        room = self.room
+        if swap_room:
+            room = dataclasses.replace(room, size_x_m=room.size_y_m, size_y_m=room.size_x_m)
+        try:
+            new_racks = dataclasses.replace(self.racks, **racks)
+            cfg = dataclasses.replace(self, racks=new_racks, room=room,
+                                      layouts=LayoutsConfig())  # fmt: skip
+        except ValueError as err:
+            if not problems:
+                raise
+            found = getattr(err, "problems", None) or [("racks", str(err))]
+            return [tuple(p) if isinstance(p, (tuple, list)) else ("racks", str(p)) for p in found]
+        return [] if problems else cfg
 
     # Derived counts used by the pipeline.
     @property

@@ -208,12 +208,16 @@ def _runs(present: np.ndarray) -> np.ndarray:
     return np.stack([r0, h0, starts, stops], axis=1).astype(np.int64)
 
 
-def base_layout(config: DatasetConfig) -> Layout:
-    """The unshifted layout with every bay present: racks centred in the room."""
+def base_layout(config: DatasetConfig, block_start_m=None) -> Layout:
+    """The unshifted layout with every bay present: racks centred in the room, or with the
+    block's low (x, y) corner at ``block_start_m`` [m]."""
     r, room = config.racks, config.room
-    y_start = (room.size_y_m - r.block_y_m) / 2
+    if block_start_m is None:
+        x_start = (room.size_x_m - r.block_x_m) / 2
+        y_start = (room.size_y_m - r.block_y_m) / 2
+    else:
+        x_start, y_start = block_start_m
     row_y0 = y_start + (r.depth_m + r.aisle_width_m) * np.arange(r.rows)
-    x_start = (room.size_x_m - r.block_x_m) / 2
     half_len = r.bays * r.bay_width_m
     half_x0 = np.array([x_start, x_start + half_len + r.corridor_width_m])
     present = np.ones((r.rows, 2, r.bays), dtype=bool)

@@ -18,6 +18,7 @@ from warehouse_gen.scene import MATERIALS, Scene
 from warehouse_gen.seeding import scene_rng, variant_rng
 
 from .augment import apply_ood, make_variant
+from .diverse import draw_layout, transpose_scene
 from .goods import goods_scene, slot_fill
 from .layout import Layout, base_layout
 from .obstacles import Obstacles, draw_obstacles, obstacle_scene
@@ -35,6 +36,9 @@ class SequenceSpec:
         Material id of each pallet position's box.
     t0_s : float
         Time of frame 0 (so sequences start at different points of the cycle).
+    orientation : {"x", "y"}
+        Rack rows along x, or along y (``config`` and ``layout`` are then in the frame with x
+        and y swapped, and :meth:`scene_at` turns the scene back).
     """
 
     config: DatasetConfig
@@ -43,6 +47,7 @@ class SequenceSpec:
     goods_material: np.ndarray
     obstacles: Obstacles
     t0_s: float
+    orientation: str = "x"
 
     @cached_property
     def _static(self) -> Scene:
@@ -84,12 +89,19 @@ class SequenceSpec:
         moving = obstacle_scene(
             self.obstacles, self._lanes, self.config.obstacles.clearance_m, time_s, room
         )
-        return Scene.concatenate([self._static, goods, moving])
+        scene = Scene.concatenate([self._static, goods, moving])
+        return transpose_scene(scene) if self.orientation == "y" else scene
 
 
-def draw_base(config: DatasetConfig, rng: np.random.Generator) -> SequenceSpec:
-    """A base scene: the configured layout with fresh goods and obstacles."""
-    layout = base_layout(config)
+def draw_base(config: DatasetConfig, rng: np.random.Generator, drawn=None) -> SequenceSpec:
+    """A base scene: the configured layout (or the ``drawn`` one, a
+    :class:`~.diverse.DrawnLayout`) with fresh goods and obstacles."""
+    orientation = "x"
+    if drawn is not None:
+        config, orientation = drawn.config, drawn.orientation
+        layout = base_layout(config, drawn.block_start_m)
+    else:
+        layout = base_layout(config)
     r, g = config.racks, config.goods
     slot_shape = (r.rows, 2, r.bays, r.levels, r.sides)
     phase = rng.uniform(0.0, 2.0 * np.pi, slot_shape)
@@ -99,13 +111,14 @@ def draw_base(config: DatasetConfig, rng: np.random.Generator) -> SequenceSpec:
     mat = ids[rng.choice(len(names), size=slot_shape + (g.positions,), p=share / share.sum())]
     obstacles = draw_obstacles(config.obstacles, layout.lanes(), rng)
     t0 = float(rng.uniform(0.0, g.period_s))
-    return SequenceSpec(config, layout, phase, mat, obstacles, t0)
+    return SequenceSpec(config, layout, phase, mat, obstacles, t0, orientation)
 
 
 def sequence_spec(config: DatasetConfig, base: int, variant: int = 0) -> SequenceSpec:
     """The spec of variant ``variant`` of base scene ``base`` (variant 0 is the base itself),
     with the configured out-of-distribution edit applied."""
-    spec = draw_base(config, scene_rng(config.seed, base))
+    drawn = draw_layout(config, base) if config.layouts.enabled else None
+    spec = draw_base(config, scene_rng(config.seed, base), drawn)
     if variant:
         spec = make_variant(spec, variant_rng(config.seed, base, variant))
     if config.ood.remove_racks_in:
