@@ -48,29 +48,39 @@ FEWSHOT = (("radio", "tx-corner"), ("light", "light"), ("heat", "heat"))
 PRIORS = ("position", "free_space")
 
 
-def build(out: Path, scale: float, res: int, workers: int):
+def build(out: Path, scale: float, res: int, workers: int, family: str = "", radio=()):
+    """Generate and label the stage-1, stage-2 and (without ``family``) OOD sets; returns
+    their directories (OOD: None for a family). ``family`` is a preset suffix
+    (``-diverse``), ``radio`` overrides of the radio set (``sbr_rays=200000``)."""
     s1 = out / "stage1"
-    cfg1 = resolve_preset("mapvit-stage1", [f"sequences.scenes={max(10, int(20 * scale))}",
+    cfg1 = resolve_preset(f"mapvit-stage1{family}", [f"sequences.scenes={max(10, int(20 * scale))}",
                                             f"sequences.frames={max(10, int(50 * scale))}",
                                             f"render.resolution={res}", "storage.samples_per_shard=250"])  # fmt: skip
-    generate_dataset(cfg1, s1, preset="mapvit-stage1", workers=workers)
+    generate_dataset(cfg1, s1, preset=f"mapvit-stage1{family}", workers=workers)
     s2 = out / "stage2"
-    cfg2 = resolve_preset("mapvit-stage2", [f"sequences.scenes={max(20, int(250 * scale))}",
+    cfg2 = resolve_preset(f"mapvit-stage2{family}", [f"sequences.scenes={max(20, int(250 * scale))}",
                                             f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
-    generate_dataset(cfg2, s2, preset="mapvit-stage2", workers=workers)
-    m = read_manifest(s2)
-    sets = resolve_label_sets(m, kinds=["radio", "light", "heat"])
-    sets = {k: v for k, v in sets.items() if k in ("tx-corner", "light", "heat")}
-    label_dataset(s2, sets, workers=workers)
+    generate_dataset(cfg2, s2, preset=f"mapvit-stage2{family}", workers=workers)
+    _label(s2, ("tx-corner", "light", "heat"), workers, radio)
+    if family:
+        return s1, s2, None
     # the paper's OOD test: other scenes, racks removed in areas 1 and 4; 90 % of them scored
     ood = out / "ood"
     cfg3 = resolve_preset("mapvit-ood", [f"sequences.scenes={max(20, int(50 * scale))}",
                                          "sequences.test_fraction=0.9",
                                          f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
     generate_dataset(cfg3, ood, preset="mapvit-ood", workers=workers)
-    m = read_manifest(ood)
-    label_dataset(ood, resolve_label_sets(m, kinds=["radio"]), workers=workers)
+    _label(ood, ("tx-corner",), workers, radio)
     return s1, s2, ood
+
+
+def _label(directory: Path, names, workers: int, radio=()):
+    m = read_manifest(directory)
+    sets = resolve_label_sets(m, kinds=["radio", "light", "heat"])
+    sets = {k: v for k, v in sets.items() if k in names}
+    if radio:
+        sets |= resolve_label_sets(m, kinds=["radio"], name="tx-corner", overrides=list(radio))
+    label_dataset(directory, sets, workers=workers)
 
 
 def main():
@@ -79,10 +89,21 @@ def main():
     ap.add_argument("--scale", type=float, default=2.0)
     ap.add_argument("--resolution", type=int, default=64)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--family", default="", choices=["", "-diverse"],
+                    help="preset family: '' (the paper's presets) or -diverse (diverse layouts; "
+                         "no OOD test)")  # fmt: skip
+    ap.add_argument(
+        "--radio",
+        action="append",
+        default=[],
+        help="override of the radio label set, e.g. sbr_rays=200000 (repeatable)",
+    )
+    ap.add_argument("--device", default="auto", help="auto, cpu, cuda or mps")
     args = ap.parse_args()
     torch.set_num_threads(args.workers)
     t0 = time.time()
-    s1, s2, ood = build(args.out, args.scale, args.resolution, args.workers)
+    s1, s2, ood = build(args.out, args.scale, args.resolution, args.workers, args.family,
+                        args.radio)  # fmt: skip
     results = {"scale": vars(args) | {"out": str(args.out)}, "stage1": {}, "stage2": {},
                "ood": {}, "fewshot": {}, "unexplained_fraction": {}, "seconds_at": {}}  # fmt: skip
     results["seconds_at"]["data"] = time.time() - t0
@@ -103,6 +124,7 @@ def _save(args, results):
 
 def run(args, results, s1, s2, ood, t0):
     e1, e2, ef = (max(1, round(e * args.scale)) for e in (4, 12, 30))
+    dev = {"device": getattr(args, "device", "auto")}
     ckpt = args.out / "checkpoints"
     # the priors and the variance not explained by position: no training, so first
     results["stage1"]["position"] = stage1_position_prior(s1)
@@ -112,8 +134,9 @@ def run(args, results, s1, s2, ood, t0):
             "train": p["unexplained_fraction"], "test": p["unexplained_fraction_test"]}  # fmt: skip
         if task == "radio":
             results["stage2"] |= {k: p[k] for k in PRIORS}
-            q = score_priors(s2, task, label, test_directory=ood)
-            results["ood"] |= {k: q[k] for k in PRIORS}
+            if ood is not None:
+                q = score_priors(s2, task, label, test_directory=ood)
+                results["ood"] |= {k: q[k] for k in PRIORS}
         f = score_priors(s2, task, label, limit=50)
         for k in PRIORS:
             if f[k] is not None:
@@ -121,26 +144,36 @@ def run(args, results, s1, s2, ood, t0):
     _save(args, results)
     pre = {}
     for name in ("vit", "cnn", "mlp"):
-        pre[name] = train(name, s1, "stage1", window=4, epochs=e1, batch_size=16, seed=0)
+        pre[name] = train(name, s1, "stage1", window=4, epochs=e1, batch_size=16, seed=0, **dev)
         save_checkpoint(ckpt / f"{name}-stage1.pt", *pre[name])
         results["stage1"][name] = r = evaluate(*pre[name], s1)
         _log(results, f"stage1 {name}", r, t0)
     _save(args, results)
     for name in ("vit", "cnn", "mlp"):
         tuned = train(
-            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label="tx-corner"
+            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label="tx-corner", **dev
         )
         save_checkpoint(ckpt / f"{name}-stage2.pt", *tuned)
         results["stage2"][name] = r = evaluate(*tuned, s2)
         _log(results, f"stage2 {name}", r, t0)
-        results["ood"][name] = r = evaluate(*tuned, ood)
-        _log(results, f"ood {name}", r, t0)
+        if ood is not None:
+            results["ood"][name] = r = evaluate(*tuned, ood)
+            _log(results, f"ood {name}", r, t0)
         _save(args, results)
     for task, label in FEWSHOT:
         for init in ("pretrained", "scratch"):
             kw = {"init": pre["vit"]} if init == "pretrained" else {"window": 4}
             model = train(
-                "vit", s2, task, epochs=ef, batch_size=16, limit=50, label=label, seed=0, **kw
+                "vit",
+                s2,
+                task,
+                epochs=ef,
+                batch_size=16,
+                limit=50,
+                label=label,
+                seed=0,
+                **kw,
+                **dev,
             )
             results["fewshot"][f"{task}/{init}"] = r = evaluate(*model, s2)
             _log(results, f"fewshot {task} {init}", r, t0)
@@ -160,6 +193,8 @@ def print_tables(results):
         print(f"  {n:<10} {results['stage1'][n]['global']['psnr_db']:6.2f}  "
               f"{'' if paper is None else f'{paper:6.2f}'}")  # fmt: skip
     for key, title in (("stage2", "stage 2 RQMap"), ("ood", "OOD (racks removed in areas 1, 4)")):
+        if not results[key]:
+            continue
         print(f"{title} PSNR [dB], global and areas 1-5   (paper global)")
         for n in ("vit", "cnn", "mlp", *PRIORS):
             paper = PAPER[key].get(n)
