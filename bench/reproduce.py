@@ -16,6 +16,7 @@ the training labels; radio only), and the script reports per label set the share
 variance not explained by the per-position mean.
 
     python bench/reproduce.py --out out/reproduce [--scale 2] [--resolution 64]
+    python bench/reproduce.py --out out/paper --paper --device cuda --workers 16   # a GPU machine
 
 ``--scale`` multiplies the base sizes (20 sequences x 50 frames, 250 scenes) and epochs (4, 12,
 30); larger scales suit a GPU machine. Prints the tables and writes ``results.json`` (after
@@ -48,17 +49,33 @@ FEWSHOT = (("radio", "tx-corner"), ("light", "light"), ("heat", "heat"))
 PRIORS = ("position", "free_space")
 
 
-def build(out: Path, scale: float, res: int, workers: int, family: str = "", radio=()):
-    """Generate and label the stage-1, stage-2 and (without ``family``) OOD sets; returns
-    their directories (OOD: None for a family). ``family`` is a preset suffix
-    (``-diverse``), ``radio`` overrides of the radio set (``sbr_rays=200000``)."""
+#: The paper's sizes (``--paper``): 50 x 200 stage-1 frames, 1 000 stage-2 scenes, 50 / 100
+#: epochs; the OOD set and the few-shot epochs are whgen's choice (the paper gives neither).
+PAPER_SIZES = {"s1_scenes": 50, "s1_frames": 200, "s2_scenes": 1000, "ood_scenes": 200,
+               "e1": 50, "e2": 100, "ef": 100}  # fmt: skip
+
+
+def sizes(scale: float, paper: bool = False) -> dict:
+    """Dataset sizes and epochs of a run: the paper's, or the base sizes times ``scale``."""
+    if paper:
+        return dict(PAPER_SIZES)
+    e1, e2, ef = (max(1, round(e * scale)) for e in (4, 12, 30))
+    return {"s1_scenes": max(10, int(20 * scale)), "s1_frames": max(10, int(50 * scale)),
+            "s2_scenes": max(20, int(250 * scale)), "ood_scenes": max(20, int(50 * scale)),
+            "e1": e1, "e2": e2, "ef": ef}  # fmt: skip
+
+
+def build(out: Path, size: dict, res: int, workers: int, family: str = "", radio=()):
+    """Generate and label the stage-1, stage-2 and (without ``family``) OOD sets of
+    :func:`sizes` ``size``; returns their directories (OOD: None for a family). ``family`` is a
+    preset suffix (``-diverse``), ``radio`` overrides of the radio set (``sbr_rays=200000``)."""
     s1 = out / "stage1"
-    cfg1 = resolve_preset(f"mapvit-stage1{family}", [f"sequences.scenes={max(10, int(20 * scale))}",
-                                            f"sequences.frames={max(10, int(50 * scale))}",
+    cfg1 = resolve_preset(f"mapvit-stage1{family}", [f"sequences.scenes={size['s1_scenes']}",
+                                            f"sequences.frames={size['s1_frames']}",
                                             f"render.resolution={res}", "storage.samples_per_shard=250"])  # fmt: skip
     generate_dataset(cfg1, s1, preset=f"mapvit-stage1{family}", workers=workers)
     s2 = out / "stage2"
-    cfg2 = resolve_preset(f"mapvit-stage2{family}", [f"sequences.scenes={max(20, int(250 * scale))}",
+    cfg2 = resolve_preset(f"mapvit-stage2{family}", [f"sequences.scenes={size['s2_scenes']}",
                                             f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
     generate_dataset(cfg2, s2, preset=f"mapvit-stage2{family}", workers=workers)
     _label(s2, ("tx-corner", "light", "heat"), workers, radio)
@@ -66,7 +83,7 @@ def build(out: Path, scale: float, res: int, workers: int, family: str = "", rad
         return s1, s2, None
     # the paper's OOD test: other scenes, racks removed in areas 1 and 4; 90 % of them scored
     ood = out / "ood"
-    cfg3 = resolve_preset("mapvit-ood", [f"sequences.scenes={max(20, int(50 * scale))}",
+    cfg3 = resolve_preset("mapvit-ood", [f"sequences.scenes={size['ood_scenes']}",
                                          "sequences.test_fraction=0.9",
                                          f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
     generate_dataset(cfg3, ood, preset="mapvit-ood", workers=workers)
@@ -87,7 +104,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("out/reproduce"))
     ap.add_argument("--scale", type=float, default=2.0)
-    ap.add_argument("--resolution", type=int, default=64)
+    ap.add_argument("--resolution", type=int, default=None, help="default 64 (128 with --paper)")
+    ap.add_argument("--paper", action="store_true",
+                    help="the paper's sizes (PAPER_SIZES, 128 px): a GPU machine's run")  # fmt: skip
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--family", default="", choices=["", "-diverse"],
                     help="preset family: '' (the paper's presets) or -diverse (diverse layouts; "
@@ -99,17 +118,30 @@ def main():
         help="override of the radio label set, e.g. sbr_rays=200000 (repeatable)",
     )
     ap.add_argument("--device", default="auto", help="auto, cpu, cuda or mps")
+    ap.add_argument("--loader-workers", type=int, default=0, help="DataLoader workers")
     args = ap.parse_args()
     torch.set_num_threads(args.workers)
+    if args.resolution is None:
+        args.resolution = 128 if args.paper else 64
     t0 = time.time()
-    s1, s2, ood = build(args.out, args.scale, args.resolution, args.workers, args.family,
-                        args.radio)  # fmt: skip
-    results = {"scale": vars(args) | {"out": str(args.out)}, "stage1": {}, "stage2": {},
+    size = sizes(args.scale, args.paper)
+    s1, s2, ood = build(args.out, size, args.resolution, args.workers, args.family, args.radio)
+    results = {"scale": vars(args) | {"out": str(args.out)}, "sizes": size, "stage1": {}, "stage2": {},
                "ood": {}, "fewshot": {}, "unexplained_fraction": {}, "seconds_at": {}}  # fmt: skip
     results["seconds_at"]["data"] = time.time() - t0
     print(f"data ready in {time.time() - t0:.0f} s", flush=True)
+    results["device"] = _device_name(args.device)
     run(args, results, s1, s2, ood, t0)
     print_tables(results)
+
+
+def _device_name(device: str) -> str:
+    from warehouse_gen.train.hardware import resolve_device
+
+    dev = resolve_device(device)
+    if dev.type == "cuda":
+        return torch.cuda.get_device_name(dev)
+    return f"{dev.type} ({torch.get_num_threads()} threads)"
 
 
 def _log(results, key, r, t0):
@@ -123,8 +155,10 @@ def _save(args, results):
 
 
 def run(args, results, s1, s2, ood, t0):
-    e1, e2, ef = (max(1, round(e * args.scale)) for e in (4, 12, 30))
-    dev = {"device": getattr(args, "device", "auto")}
+    size = results.get("sizes") or sizes(args.scale)
+    e1, e2, ef = size["e1"], size["e2"], size["ef"]
+    dev = {"device": getattr(args, "device", "auto"),
+           "workers": getattr(args, "loader_workers", 0)}  # fmt: skip
     ckpt = args.out / "checkpoints"
     # the priors and the variance not explained by position: no training, so first
     results["stage1"]["position"] = stage1_position_prior(s1)
