@@ -105,6 +105,20 @@ def test_fine_tuning_starts_from_the_pretrained_weights(dataset):
     assert {"global", "area1", "area5", "inference_ms_per_map"} <= set(result)
 
 
+def test_fine_tuning_leaves_the_pretrained_model_as_it_was(dataset):
+    """Several fine-tunings start from one stage-1 model (bench/reproduce.py): each must
+    start from the stage-1 weights, not from the previous fine-tuning's."""
+    pre = train("mlp", dataset, "stage1", window=2, epochs=1, batch_size=8, seed=1)
+    before = {k: v.clone() for k, v in pre[0].state_dict().items()}
+    first, _ = train("mlp", dataset, "radio", epochs=1, batch_size=8, init=pre)
+    for k, v in pre[0].state_dict().items():
+        assert torch.equal(v, before[k]), k
+    assert first is not pre[0]
+    second, _ = train("mlp", dataset, "radio", epochs=1, batch_size=8, init=pre)
+    for k, v in first.state_dict().items():
+        assert torch.equal(v, second.state_dict()[k]), k
+
+
 def test_train_and_evaluate_commands(dataset, tmp_path):
     r = CliRunner()
     ck = tmp_path / "s1.pt"

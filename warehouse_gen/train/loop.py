@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 
@@ -86,7 +87,8 @@ def train(
     """Train one model; returns ``(model, config)`` (the model on the CPU).
 
     ``init`` = ``(model, config)`` of a checkpoint to start from (fine-tuning from the geometry
-    foundation model); otherwise from scratch. Adam, MSE (over valid cells for labels).
+    foundation model; a copy is trained, ``init`` itself is left as it is); otherwise from
+    scratch. Adam, MSE (over valid cells for labels).
 
     Parameters
     ----------
@@ -149,6 +151,9 @@ def train(
         if base["model"] != model_name:
             raise ValueError(f"--init is a {base['model']} checkpoint, not {model_name}")
         in_channels = base["in_channels"]
+        # a copy: the caller's model stays the pre-trained one (reproduce.py starts several
+        # fine-tunings from one stage-1 model; training it in place let each start from the last)
+        model = copy.deepcopy(model)
     else:
         in_channels = window
         model = build_model(model_name, in_channels, size, width)
