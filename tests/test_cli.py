@@ -26,7 +26,9 @@ def test_presets_lists_one_line_each(runner, presets_file):
     result = run(runner, "presets")
     assert result.exit_code == 0
     lines = result.output.strip().splitlines()
-    assert lines[0].startswith("quickstart") and len(lines) == 5
+    from warehouse_gen.config.presets import load_presets
+
+    assert lines[0].startswith("quickstart") and len(lines) == len(load_presets()) == 7
     assert run(runner, "presets", "--presets", presets_file).output.startswith("tiny")
 
 
