@@ -30,6 +30,18 @@ def tiny_config(**overrides) -> DatasetConfig:
     return from_dict(DatasetConfig, body, "tiny")
 
 
+def tiny_labelled_dataset(out, sbr_rays: int, **overrides):
+    """A tiny dataset at ``out`` (:func:`tiny_config` with ``overrides``) with one radio label
+    set ``radio`` of ``sbr_rays`` forward rays (few: a test needs labels, not converged ones)."""
+    from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
+    from warehouse_gen.store import read_manifest
+
+    generate_dataset(tiny_config(**overrides), out)
+    sets = resolve_label_sets(read_manifest(out), name="radio", overrides=[f"sbr_rays={sbr_rays}"])
+    label_dataset(out, sets)
+    return out
+
+
 @pytest.fixture
 def tiny():
     return tiny_config()

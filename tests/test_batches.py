@@ -14,10 +14,9 @@ import numpy as np
 import pytest
 
 from warehouse_gen.loader import DatasetStateError, WhgenDataset
-from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
-from warehouse_gen.store import MANIFEST, read_manifest
+from warehouse_gen.store import MANIFEST
 
-from .conftest import tiny_config
+from .conftest import tiny_labelled_dataset
 
 FRAMES = 6
 VIEWS = [("train", "stage1", 3), ("train", "stage1", None), ("test", "stage2", 0),
@@ -26,14 +25,10 @@ VIEWS = [("train", "stage1", 3), ("train", "stage1", None), ("test", "stage2", 0
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("batches") / "ds"
-    config = tiny_config(sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
-                         render={"resolution": 32, "dtype": "float16"},
-                         storage={"samples_per_shard": 4})  # fmt: skip
-    generate_dataset(config, out)
-    sets = resolve_label_sets(read_manifest(out), name="radio", overrides=["sbr_rays=2000"])
-    label_dataset(out, sets)
-    return out
+    return tiny_labelled_dataset(
+        tmp_path_factory.mktemp("batches") / "ds", 2000,
+        sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
+        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
 
 
 def assert_batch_is_items(ds, order, batch):

@@ -14,21 +14,17 @@ from warehouse_gen.loader import DatasetError, DatasetStateError, WhgenDataset
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest
 
-from .conftest import tiny_config
+from .conftest import tiny_config, tiny_labelled_dataset
 
 FRAMES = 6
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("loader") / "ds"
-    config = tiny_config(sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
-                         render={"resolution": 32, "dtype": "float16"},
-                         storage={"samples_per_shard": 4})  # fmt: skip
-    generate_dataset(config, out)
-    sets = resolve_label_sets(read_manifest(out), name="radio", overrides=["sbr_rays=2000"])
-    label_dataset(out, sets)
-    return out
+    return tiny_labelled_dataset(
+        tmp_path_factory.mktemp("loader") / "ds", 2000,
+        sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
+        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
 
 
 def depth_of(root, sample):

@@ -5,8 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
-from warehouse_gen.store import read_manifest
 from warehouse_gen.train.metrics import psnr
 from warehouse_gen.train.priors import (
     fit_line,
@@ -18,7 +16,7 @@ from warehouse_gen.train.priors import (
     unexplained_fraction,
 )
 
-from .conftest import tiny_config
+from .conftest import tiny_labelled_dataset
 
 
 def test_position_prior_skips_invalid_cells_by_hand():
@@ -65,14 +63,10 @@ def test_friis_against_a_hand_computation():
 
 @pytest.fixture(scope="module")
 def labelled(tmp_path_factory):
-    out = tmp_path_factory.mktemp("priors") / "ds"
-    config = tiny_config(sequences={"scenes": 4, "frames": 2, "test_fraction": 0.25},
-                         augment={"variants": 0}, storage={"samples_per_shard": 4})  # fmt: skip
-    generate_dataset(config, out)
-    label_dataset(
-        out, resolve_label_sets(read_manifest(out), name="radio", overrides=["sbr_rays=1000"])
-    )
-    return out
+    return tiny_labelled_dataset(
+        tmp_path_factory.mktemp("priors") / "ds", 1000,
+        sequences={"scenes": 4, "frames": 2, "test_fraction": 0.25},
+        augment={"variants": 0}, storage={"samples_per_shard": 4})  # fmt: skip
 
 
 def test_score_priors_on_a_dataset(labelled):
