@@ -14,6 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_paper_scale_bench_runs_every_stage_at_a_tiny_scale(tmp_path):
     out = tmp_path / "figures.json"
     env = dict(

@@ -189,6 +189,7 @@ def png(path):
     return img, np.asarray(img.convert("RGB"))
 
 
+@pytest.mark.slow
 def test_preview_of_one_sample(labelled, tmp_path):
     out = tmp_path / "p.png"
     r = run("preview", labelled, "--index", 4, "--out", out)
@@ -216,6 +217,7 @@ def test_preview_of_a_sequence_strip(labelled, tmp_path):
     assert both.exit_code == 2
 
 
+@pytest.mark.slow
 def test_info_plots_histograms_and_path_loss(labelled, tmp_path):
     out = tmp_path / "stats.png"
     r = run("info", labelled, "--plots", out)

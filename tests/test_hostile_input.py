@@ -84,6 +84,7 @@ def test_fuzzed_presets_are_refused_cleanly(tmp_path_factory, body):
     assert_refused(run("scenes", "--preset", "p", "--presets", path, "--out", out), out)
 
 
+@pytest.mark.slow
 @settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=os.environ.get("WHGEN_FUZZ_RANDOM") is None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])  # fmt: skip
 @given(key=st.one_of(st.sampled_from(["racks.rows", "render.resolution", "room.size_x_m", "seed",

@@ -73,6 +73,7 @@ def test_label_writes_label_shards_and_manifest_entries(dataset):
     assert info["labels"]["tx-corner"]["samples"] == 12  # 2 scenes x 2 variants x 3 frames
 
 
+@pytest.mark.slow
 def test_label_sets_coexist_and_are_deterministic_across_workers(dataset, tmp_path):
     assert run("label", dataset, "--name", "a", "--tx", "corner", *FAST).exit_code == 0
     assert (
@@ -99,6 +100,7 @@ def test_label_sets_coexist_and_are_deterministic_across_workers(dataset, tmp_pa
     ]
 
 
+@pytest.mark.slow
 def test_label_resumes_and_refuses_other_settings(dataset):
     sets = resolve_label_sets(read_manifest(dataset), name="radio", overrides=FAST)
     first = label_dataset(dataset, sets)

@@ -61,6 +61,7 @@ def test_metal_box_shadows_more_than_cardboard():
     assert (card > metal).all() and (card < free).all()
 
 
+@pytest.mark.slow
 def test_walls_fill_in_the_shadow_of_a_metal_box():
     """In the closed room, reflections off walls and ceiling reach behind the box."""
     tx = Transmitter((2.0, 5.0, 1.5))
@@ -99,6 +100,7 @@ def warehouse():
     return label_scene(spec.scene_at(spec.time_s(0))), config.grid_spec()
 
 
+@pytest.mark.slow
 def test_no_reachable_cell_is_left_at_zero_power(warehouse):
     scene, grid = warehouse
     m = label_radio(scene, Transmitter((1.0, 1.0, 7.5)), grid)
@@ -116,6 +118,7 @@ def test_no_reachable_cell_is_left_at_zero_power(warehouse):
     assert np.isneginf(off.rss_dbm[off.valid]).mean() > 0.2
 
 
+@pytest.mark.slow
 def test_monte_carlo_part_converges_between_seeds(warehouse):
     scene, grid = warehouse
     tx = Transmitter((1.0, 1.0, 7.5))

@@ -65,9 +65,15 @@ NOT_RUN = {
     "whgen scenes --preset mapvit-stage1 --out /shared/s1 --scheduler tcp://HOST:8786":
         "needs the cluster above",
     "whgen label /shared/s1 --scheduler tcp://HOST:8786": "needs the cluster above",
-    "python bench/bench_sionna.py --dataset out/scan --tx 4,8,3 --sionna-rays 10000000 --depth 3 "
-    "--sionna-diffraction --region behind-partition:8.5,5,11.5,11 --region "
-    "behind-racks:16.5,5,20,11": "needs Sionna RT, not a dependency",
+    "DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so python bench/bench_sionna.py "
+    "--index 0 1 2 --config 3:0 --config 5:0.3 --table rows.md": "needs Sionna RT, not a dependency",
+    "python bench/bench_sionna.py --dataset out/scan --tx 4,8,3 --config 3:0 --config 5:0.3":
+        "needs Sionna RT, not a dependency",
+    "DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so python bench/bench_sionna_paths.py "
+    "--index 0 --points 64 --config 3:0 --sionna-rays 10000000 --json d3.json":
+        "needs Sionna RT, not a dependency",
+    "python bench/bench_sionna_paths.py --index 0 --points 64 --config 5:0.3 --sionna-rays 1000000 "
+    "--max-paths 10000000 --json d5.json": "needs Sionna RT, not a dependency",
 }  # fmt: skip
 
 
@@ -188,6 +194,7 @@ def run_blocks(page: Path, tmp_path) -> tuple[set, int]:
     return used, ran
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::UserWarning")
 def test_every_readme_block_runs(tmp_path, monkeypatch):
     pytest.importorskip("torch")  # the training block

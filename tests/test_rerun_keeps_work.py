@@ -105,6 +105,7 @@ def kill_when_journalled(out: Path, journal: Path, n: int, sig, workers=1) -> tu
     return kept, err
 
 
+@pytest.mark.slow
 def test_interrupted_label_keeps_its_finished_shards(tmp_path, presets):
     """Ctrl-C (two worker processes, as the README runs it), then a rerun that is SIGKILLed,
     then a rerun to the end: no journalled shard is ever written twice."""

@@ -77,6 +77,7 @@ def test_scenes_and_label_bars_in_a_terminal(tmp_path, presets_file):
     assert "\r" in text and "labels light" in text and "24 light maps" in text
 
 
+@pytest.mark.slow
 def test_train_bar_in_a_terminal(dataset, tmp_path):
     pytest.importorskip("torch")
     ck = tmp_path / "m.pt"
@@ -86,6 +87,7 @@ def test_train_bar_in_a_terminal(dataset, tmp_path):
     assert "\r" in text and "loss" in text and ck.is_file()
 
 
+@pytest.mark.slow
 def test_label_bar_ticks_per_map_with_an_eta(dataset):
     """16 maps in 4 shards of 4: a bar ticking per shard would only show 4/16, 8/16, ...
     Two worker processes, as the README runs it (their maps reach the parent's bar; in one
