@@ -69,6 +69,8 @@ def test_stage2_view_gives_label_targets_and_masks(dataset):
 
 def test_subsets_and_deterministic_shuffle(dataset):
     ds = WhgenDataset(dataset, "train", "depth")
+    assert [int(ds[i]["sample_index"]) for i in range(len(ds))] == ds.sample_indices.tolist()
+    assert ds.subset([2, 0]).sample_indices.tolist() == ds.sample_indices[[2, 0]].tolist()
     few = WhgenDataset(dataset, "train", "depth", indices=range(5))
     assert len(few) == 5 and int(few[4]["sample_index"]) == int(ds[4]["sample_index"])
     sub = ds.subset([3, 1])

@@ -181,6 +181,12 @@ class WhgenDataset(BatchReads):
     def __len__(self) -> int:
         return len(self._items)
 
+    @property
+    def sample_indices(self) -> np.ndarray:
+        """(len(self),) int64: the global sample index of every item's target (a copy; no
+        shard is read), e.g. ``ds.sample_indices // frames_per_sequence`` for its sequence."""
+        return self._items.copy()
+
     def epoch_order(self, seed: int, epoch: int) -> np.ndarray:
         """A permutation of ``range(len(self))`` that depends only on ``(seed, epoch)``."""
         rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(epoch),)))

@@ -267,7 +267,7 @@ def carve_validation(ds: WhgenDataset, fraction: float):
 
 def sequence_ids(ds: WhgenDataset) -> np.ndarray:
     """(len(ds),) int64: the sequence of every item (from its sample index; nothing read)."""
-    return np.asarray(ds._items, np.int64) // int(ds.manifest["frames_per_sequence"])
+    return ds.sample_indices // int(ds.manifest["frames_per_sequence"])
 
 
 def _split_dataset(directory, task, split, window, label):
