@@ -15,35 +15,7 @@ from warehouse_gen.torchdata import TorchDataset
 from .hardware import amp_enabled, autocast, grad_scaler, resolve_device
 from .metrics import evaluate_maps
 from .models import build_model, n_params
-from .tasks import TASK_TARGETS, TASKS
-
-
-def task_dataset(
-    directory, task: str, split: str, window: int, label=None, limit=None
-) -> WhgenDataset:
-    """The loader view of a task: stage-1 windows, or depth -> label map."""
-    if task not in TASKS:
-        raise ValueError(f"unknown task {task!r} (choose {', '.join(TASKS)})")
-    if task == "stage1":
-        ds = WhgenDataset(directory, split, "stage1", window=window)
-    else:
-        field = TASK_TARGETS.get(task, (None,))[0]
-        if label is None:
-            sets = _read_manifest(directory).get("labels", {})
-            kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]
-                     and (field is None or field in e.get("maps", {}))]  # fmt: skip
-            if not kinds:
-                kind = TASKS[task]
-                raise ValueError(
-                    f"{directory}: no {kind} label set"
-                    + (f" with {field} maps (channel=true)" if field else "")
-                    + f" (run `whgen label {directory} --labels {kind}`)"
-                )
-            label = kinds[0]
-        ds = WhgenDataset(directory, split, "stage2", window=0, label=label, target_field=field)
-    if limit is not None:
-        ds = ds.subset(range(min(int(limit), len(ds))))
-    return ds
+from .tasks import TASK_TARGETS, task_dataset
 
 
 def learned_target(batch, task: str):

@@ -22,28 +22,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from labels.electromagnetics import free_space_path_gain, wavelength_m
 from warehouse_gen.loader import WhgenDataset
 
 from .metrics import evaluate_maps
-from .tasks import TASK_TARGETS, TASKS
-
-#: Speed of light [m/s].
-C_M_S = 299_792_458.0
+from .tasks import TASK_TARGETS, TASKS, task_dataset
 
 
 def stage2_view(directory, task: str, split: str, label: str | None = None) -> WhgenDataset:
     """The loader view the trainer uses for ``task`` (a label task, not ``stage1``)."""
     if task not in TASKS or task == "stage1":
         raise ValueError(f"priors need a label task, not {task!r}")
-    field = TASK_TARGETS.get(task, (None,))[0]
-    if label is None:
-        ds = WhgenDataset(directory, split, "stage2", window=0)
-        sets = ds.manifest.get("labels", {})
-        kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]]
-        if not kinds:
-            raise ValueError(f"{directory}: no {TASKS[task]} label set")
-        label = kinds[0]
-    return WhgenDataset(directory, split, "stage2", window=0, label=label, target_field=field)
+    return task_dataset(directory, task, split, 0, label)
 
 
 def read_targets(ds: WhgenDataset, task: str, limit: int | None = None):
@@ -100,12 +90,11 @@ def friis_rqmap(grid: dict, tx_positions_m, power_dbm, frequency_hz: float, rx_h
     distance is floored at a tenth of a wavelength.
     """
     x, y = cell_centres_m(grid)
-    lam = C_M_S / float(frequency_hz)
+    lam = wavelength_m(frequency_hz)
     p_mw = np.zeros(x.shape)
     for (tx, ty, tz), p in zip(np.asarray(tx_positions_m, float), np.atleast_1d(power_dbm)):
         d = np.sqrt((x - tx) ** 2 + (y - ty) ** 2 + (rx_height_m - tz) ** 2)
-        gain = (lam / (4 * np.pi * np.maximum(d, lam / 10))) ** 2
-        p_mw += 10 ** (p / 10) * gain
+        p_mw += 10 ** (p / 10) * free_space_path_gain(np.maximum(d, lam / 10), frequency_hz)
     p_dbm = 10 * np.log10(np.maximum(p_mw, 1e-30))
     return np.clip((p_dbm - floor_dbm) / (max_dbm - floor_dbm), 0.0, 1.0)
 

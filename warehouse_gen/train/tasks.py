@@ -1,6 +1,12 @@
-"""The training tasks (no PyTorch here: the CLI lists them without importing it)."""
+"""The training tasks and their loader views (no PyTorch here: the CLI lists the tasks and the
+priors build their views without importing it)."""
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from warehouse_gen.loader import WhgenDataset
 
 #: Task -> the label kind it learns; ``stage1`` is next-depth-map prediction.
 TASKS = {"stage1": None, "radio": "radio", "light": "light", "heat": "heat",
@@ -13,3 +19,35 @@ TASK_TARGETS = {"delay_spread": ("delay_spread_s", 100e-9)}
 
 #: Where training runs (``--device``); ``auto`` picks cuda, then mps, then cpu.
 DEVICES = ("auto", "cpu", "cuda", "mps")
+
+
+def task_dataset(
+    directory, task: str, split: str, window: int, label=None, limit=None
+) -> WhgenDataset:
+    """The loader view of a task: stage-1 windows, or depth -> label map (the first label set
+    of the task's kind that holds its map, unless ``label`` names one)."""
+    from warehouse_gen.loader import WhgenDataset
+    from warehouse_gen.store import read_manifest
+
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r} (choose {', '.join(TASKS)})")
+    if task == "stage1":
+        ds = WhgenDataset(directory, split, "stage1", window=window)
+    else:
+        field = TASK_TARGETS.get(task, (None,))[0]
+        if label is None:
+            sets = read_manifest(directory).get("labels", {})
+            kinds = [n for n, e in sets.items() if e.get("kind") == TASKS[task]
+                     and (field is None or field in e.get("maps", {}))]  # fmt: skip
+            if not kinds:
+                kind = TASKS[task]
+                raise ValueError(
+                    f"{directory}: no {kind} label set"
+                    + (f" with {field} maps (channel=true)" if field else "")
+                    + f" (run `whgen label {directory} --labels {kind}`)"
+                )
+            label = kinds[0]
+        ds = WhgenDataset(directory, split, "stage2", window=0, label=label, target_field=field)
+    if limit is not None:
+        ds = ds.subset(range(min(int(limit), len(ds))))
+    return ds
