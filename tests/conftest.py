@@ -30,16 +30,39 @@ def tiny_config(**overrides) -> DatasetConfig:
     return from_dict(DatasetConfig, body, "tiny")
 
 
+#: Gather rays per receiver cell of the fixtures' radio labels (the default is 128): the tests
+#: that use them need labels of every field, not converged ones, and 16 rays halve their cost.
+#: :func:`tiny_labelled_dataset` also switches diffraction off (another third of the cost; the
+#: radio tests check it on their own scenes).
+FIXTURE_GATHER_RAYS = 16
+
+
 def tiny_labelled_dataset(out, sbr_rays: int, **overrides):
     """A tiny dataset at ``out`` (:func:`tiny_config` with ``overrides``) with one radio label
-    set ``radio`` of ``sbr_rays`` forward rays (few: a test needs labels, not converged ones)."""
+    set ``radio`` of ``sbr_rays`` forward rays, :data:`FIXTURE_GATHER_RAYS` gather rays and no
+    diffraction (a test needs labels of every field, not converged ones)."""
     from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
     from warehouse_gen.store import read_manifest
 
     generate_dataset(tiny_config(**overrides), out)
-    sets = resolve_label_sets(read_manifest(out), name="radio", overrides=[f"sbr_rays={sbr_rays}"])
-    label_dataset(out, sets)
+    radio = [f"sbr_rays={sbr_rays}", f"gather_rays={FIXTURE_GATHER_RAYS}", "diffraction=false"]
+    label_dataset(out, resolve_label_sets(read_manifest(out), name="radio", overrides=radio))
     return out
+
+
+#: The shared labelled dataset's frames per sequence (3 sequences, 2 train + 1 test).
+SHARED_FRAMES = 6
+
+
+@pytest.fixture(scope="session")
+def shared_labelled(tmp_path_factory):
+    """One tiny labelled dataset for every module that only reads it (loader, batches,
+    training): 3 sequences of :data:`SHARED_FRAMES` frames, 32 px float16 depth, shards of 4
+    samples (so sequences cross shard boundaries). Tests that damage it work on a copy."""
+    return tiny_labelled_dataset(
+        tmp_path_factory.mktemp("shared") / "ds", 2000,
+        sequences={"scenes": 3, "frames": SHARED_FRAMES, "test_fraction": 0.34},
+        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
 
 
 @pytest.fixture

@@ -16,19 +16,16 @@ import pytest
 from warehouse_gen.loader import DatasetStateError, WhgenDataset
 from warehouse_gen.store import MANIFEST
 
-from .conftest import tiny_labelled_dataset
+from .conftest import SHARED_FRAMES
 
-FRAMES = 6
+FRAMES = SHARED_FRAMES
 VIEWS = [("train", "stage1", 3), ("train", "stage1", None), ("test", "stage2", 0),
          ("test", "stage2", 2), ("train", "depth", None)]  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    return tiny_labelled_dataset(
-        tmp_path_factory.mktemp("batches") / "ds", 2000,
-        sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
-        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
+def dataset(shared_labelled):
+    return shared_labelled
 
 
 def assert_batch_is_items(ds, order, batch):

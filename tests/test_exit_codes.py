@@ -19,10 +19,9 @@ import pytest
 from click.testing import CliRunner
 
 from warehouse_gen.cli import main
-from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest
 
-from .conftest import assert_handled, files_of, tiny_config
+from .conftest import assert_handled, files_of
 
 #: The page with the exit-code table (the README links to it).
 COMMANDS = Path(__file__).resolve().parent.parent / "docs" / "commands.md"
@@ -49,13 +48,12 @@ def exit_code_table() -> dict[str, int]:
 
 
 @pytest.fixture(scope="module")
-def world(tmp_path_factory):
-    """A labelled dataset, a damaged copy, a checkpoint and other inputs, by placeholder."""
+def world(tmp_path_factory, shared_labelled):
+    """A labelled dataset (a copy of the shared one: the cases must leave it as it was), a
+    damaged copy, a checkpoint and other inputs, by placeholder."""
     root = tmp_path_factory.mktemp("codes")
     ds = root / "ds"
-    generate_dataset(tiny_config(sequences={"scenes": 2, "frames": 3, "test_fraction": 0.5}), ds)
-    label_dataset(ds, resolve_label_sets(read_manifest(ds), name="radio",
-                                         overrides=["sbr_rays=1000"]))  # fmt: skip
+    shutil.copytree(shared_labelled, ds)
     broken = root / "broken"
     shutil.copytree(ds, broken)
     m = read_manifest(broken)

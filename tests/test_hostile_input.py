@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 
 import h5py
 import numpy as np
@@ -23,7 +22,10 @@ from warehouse_gen.cli import main
 from warehouse_gen.config import ConfigError, resolve_preset
 from warehouse_gen.pipeline import generate_dataset
 
-from .conftest import TINY, assert_handled, tiny_config
+from .conftest import FIXTURE_GATHER_RAYS, TINY, assert_handled, tiny_config
+
+#: Few rays: labelling here only has to succeed or fail.
+FAST = ["sbr_rays=1000", f"gather_rays={FIXTURE_GATHER_RAYS}"]
 
 #: Examples per fuzz test (derandomised: the same cases every run).
 FUZZ_EXAMPLES = int(os.environ.get("WHGEN_FUZZ_EXAMPLES", "150"))
@@ -204,7 +206,7 @@ def test_self_consistent_stranger_shards_are_refused(dataset, edit, fragment, la
     assert result.exit_code == 1 and path.name in result.output, result.output
     assert fragment in result.output, result.output
     if labelling_needs_it:  # the labeller reads only the geometry; verify checks the rest
-        result = run("label", dataset, "sbr_rays=1000")
+        result = run("label", dataset, *FAST)
         assert_handled(result, 1)
         assert path.name in result.output
 
@@ -228,8 +230,8 @@ def test_verify_reads_every_chunk(dataset):
     assert f"{path.name}: dataset depth fails its chunk checksums" in result.output, result.output
 
 
-def test_verify_detects_every_flipped_byte_and_truncation(dataset, tmp_path):
-    assert run("label", dataset, "sbr_rays=1000").exit_code == 0
+def test_verify_detects_every_flipped_byte_and_truncation(dataset):
+    assert run("label", dataset, *FAST).exit_code == 0
     assert run("verify", dataset).exit_code == 0
     targets = [
         dataset / "train-00000-of-00001.h5",
@@ -241,20 +243,19 @@ def test_verify_detects_every_flipped_byte_and_truncation(dataset, tmp_path):
         size = target.stat().st_size
         cases = [("flip", int(p)) for p in rng.integers(0, size, FLIPS)]
         cases += [("cut", int(p)) for p in rng.integers(1, size, TRUNCATIONS)]
-        for kind, pos in cases:
-            copy = tmp_path / f"c{tried}"
-            shutil.copytree(dataset, copy)
-            victim = copy / target.relative_to(dataset)
-            data = bytearray(victim.read_bytes())
+        original = target.read_bytes()
+        for kind, pos in cases:  # each case on the original bytes, restored after it
+            data = bytearray(original)
             if kind == "flip":
                 data[pos] ^= 0x5A
             else:
                 data = data[:pos]
-            victim.write_bytes(bytes(data))
-            result = run("verify", copy)
+            target.write_bytes(bytes(data))
+            result = run("verify", dataset)
             tried += 1
-            detected += result.exit_code == 1 and str(victim.relative_to(copy)) in result.output
-            shutil.rmtree(copy)
+            detected += result.exit_code == 1 and str(target.relative_to(dataset)) in result.output
+            target.write_bytes(original)
+    assert run("verify", dataset).exit_code == 0  # restored: every case was its own damage
     assert detected == tried == 2 * (FLIPS + TRUNCATIONS)
 
 

@@ -13,9 +13,10 @@ from warehouse_gen.cli import main
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest, sha256_file
 
-from .conftest import assert_handled, files_of, tiny_config
+from .conftest import FIXTURE_GATHER_RAYS, assert_handled, files_of, tiny_config
 
-FAST = ["sbr_rays=5000"]
+#: Few rays: these tests check the pipeline, not converged maps.
+FAST = ["sbr_rays=5000", f"gather_rays={FIXTURE_GATHER_RAYS}"]
 
 
 @pytest.fixture
@@ -114,9 +115,9 @@ def test_label_resumes_and_refuses_other_settings(dataset):
     )
     assert plan["todo"] == 1 and again["labels"] == first["labels"]
     assert not leftover.exists()
-    refused = run("label", dataset, "--name", "radio", "sbr_rays=6000")
+    refused = run("label", dataset, "--name", "radio", "sbr_rays=6000", FAST[1])
     assert refused.exit_code == 1 and "--overwrite" in refused.output
-    ok = run("label", dataset, "--name", "radio", "sbr_rays=6000", "--overwrite")
+    ok = run("label", dataset, "--name", "radio", "sbr_rays=6000", FAST[1], "--overwrite")
     assert ok.exit_code == 0
     assert read_manifest(dataset)["labels"]["radio"]["radio_config"]["sbr_rays"] == 6000
 

@@ -14,17 +14,14 @@ from warehouse_gen.loader import DatasetError, DatasetStateError, WhgenDataset
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest
 
-from .conftest import tiny_config, tiny_labelled_dataset
+from .conftest import SHARED_FRAMES, tiny_config
 
-FRAMES = 6
+FRAMES = SHARED_FRAMES
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    return tiny_labelled_dataset(
-        tmp_path_factory.mktemp("loader") / "ds", 2000,
-        sequences={"scenes": 3, "frames": FRAMES, "test_fraction": 0.34},
-        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
+def dataset(shared_labelled):
+    return shared_labelled
 
 
 def depth_of(root, sample):

@@ -24,18 +24,15 @@ from warehouse_gen.train.loop import evaluate, learned_target, task_dataset, tra
 from warehouse_gen.train.metrics import evaluate_maps, psnr  # noqa: E402
 from warehouse_gen.train.models import MODELS, build_model, n_params  # noqa: E402
 
-from .conftest import tiny_config, tiny_labelled_dataset  # noqa: E402
+from .conftest import tiny_config  # noqa: E402
 
 #: Backbones must have about 0.6 M trainable parameters (the paper's budget).
 PARAM_RANGE = (450_000, 750_000)
 
 
 @pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    return tiny_labelled_dataset(
-        tmp_path_factory.mktemp("train") / "ds", 1000,
-        sequences={"scenes": 3, "frames": 6, "test_fraction": 0.34},
-        render={"resolution": 32}, storage={"samples_per_shard": 6})  # fmt: skip
+def dataset(shared_labelled):
+    return shared_labelled
 
 
 @pytest.mark.parametrize("name", MODELS)
