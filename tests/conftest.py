@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import textwrap
+
+# One OpenMP thread for torch (read when torch is imported, later than this) and for the
+# commands the tests start: the training tests' models are tiny, and with a second process
+# busy on a 2-core machine (another test worker, a benchmark) torch's spinning intra-op
+# threads made one 4-epoch tiny run take 49 s instead of 4.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import pytest
 
