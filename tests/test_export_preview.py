@@ -52,10 +52,11 @@ def labelled(tmp_path_factory, presets_file_module):
 def presets_file_module(tmp_path_factory):
     import yaml
 
-    from tests.conftest import TINY
+    from tests.conftest import FIXTURE_GATHER_RAYS, TINY
 
     path = tmp_path_factory.mktemp("presets") / "presets.yaml"
-    body = dict(TINY, labels={"radio": {"kind": "radio", "sbr_rays": 5000}})
+    body = dict(TINY, labels={"radio": {"kind": "radio", "sbr_rays": 5000,
+                                        "gather_rays": FIXTURE_GATHER_RAYS}})  # fmt: skip
     path.write_text(yaml.safe_dump({"presets": {"tiny": body}}))
     return path
 

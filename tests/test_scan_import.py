@@ -96,7 +96,8 @@ def test_import_label_verify_and_load_through_the_cli(scan_ply, tmp_path):
                              "--resolution", "32"])  # fmt: skip
     assert r.exit_code == 0, r.output
     assert "2 closed solids" in r.output and "material key '2': 2 triangles -> wood" in r.output
-    r = runner.invoke(main, ["label", str(out), "--tx", "4,8,3"])
+    # a tenth of the default forward rays: the contrasts below are the deterministic paths'
+    r = runner.invoke(main, ["label", str(out), "--tx", "4,8,3", "sbr_rays=200000"])
     assert r.exit_code == 0, r.output
     assert runner.invoke(main, ["verify", str(out)]).exit_code == 0
     info = runner.invoke(main, ["info", str(out)]).output
