@@ -53,7 +53,7 @@ presets:
 
   mapvit-stage2-diverse:
     <<: *stage2
-    description: "diverse layouts: like mapvit-stage2, but every base scene draws its rack rows, bays, levels, row direction (x or y), aisle and corridor widths, block (and corridor) position and rack material"
+    description: "diverse layouts: like mapvit-stage2, but every base scene draws its rack rows, bays, levels, row direction (x or y), aisle and corridor widths, block (and corridor) position and rack material, and every scene its transmitter, lamps and heat sources (with powers) in free space, which its label sets use"
     seed: 5
     layouts: &diverse
       rows: [3, 9]
@@ -64,15 +64,24 @@ presets:
       orientations: [x, y]
       rack_materials: [metal, wood]
       shift_block: true
+    draws: &draws
+      tx: {height_m: [3.0, 7.5]}
+      lamps: {count: [2, 6], below_ceiling_m: 0.5}
+      heat_sources: {count: [1, 4], power_w_per_m: [20.0, 100.0]}
+    labels:
+      tx-scene: {tx: [scene], antenna: isotropic}
+      light: {kind: light, lights: scene}
+      heat: {kind: heat, sources: scene}
 
   mapvit-stage1-diverse:
-    description: "stage-1 sequences on the layouts of mapvit-stage2-diverse (50 sequences x 200 frames), 9:1 split by sequence"
+    description: "stage-1 sequences on the layouts (and per-scene draws) of mapvit-stage2-diverse (50 sequences x 200 frames), 9:1 split by sequence"
     seed: 6
     sequences: {scenes: 50, frames: 200, dt_s: 1.0, test_fraction: 0.1}
     goods: {noise_std: 0.01}
     render: {resolution: 128, dtype: float16}
     storage: {samples_per_shard: 500}
     layouts: *diverse
+    draws: *draws
 
   fewshot:
     description: "transfer experiments: 60 independent scenes (50 train + 10 test), as in the paper's 50-sample runs"

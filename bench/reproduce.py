@@ -44,8 +44,18 @@ PAPER = {
     "stage2": {"vit": 21.00, "cnn": 20.36, "mlp": 19.69},
     "ood": {"vit": 14.50, "cnn": 14.06},
 }
-#: Label set of each few-shot task.
+#: Label set of each few-shot task (the stage-2 radio set is the first).
 FEWSHOT = (("radio", "tx-corner"), ("light", "light"), ("heat", "heat"))
+#: ... of the diverse family, whose label sets place the transmitter, lamps and heat sources
+#: where each scene drew them (and the models see the draws as input channels).
+FEWSHOT_DIVERSE = (("radio", "tx-scene"), ("light", "light"), ("heat", "heat"))
+
+
+def fewshot_sets(family: str = ""):
+    """The (task, label set) pairs of a preset family."""
+    return FEWSHOT_DIVERSE if family else FEWSHOT
+
+
 PRIORS = ("position", "free_space")
 
 
@@ -78,7 +88,8 @@ def build(out: Path, size: dict, res: int, workers: int, family: str = "", radio
     cfg2 = resolve_preset(f"mapvit-stage2{family}", [f"sequences.scenes={size['s2_scenes']}",
                                             f"render.resolution={res}", "storage.samples_per_shard=50"])  # fmt: skip
     generate_dataset(cfg2, s2, preset=f"mapvit-stage2{family}", workers=workers)
-    _label(s2, ("tx-corner", "light", "heat"), workers, radio)
+    sets = fewshot_sets(family)
+    _label(s2, tuple(label for _, label in sets), workers, radio, sets[0][1])
     if family:
         return s1, s2, None
     # the paper's OOD test: other scenes, racks removed in areas 1 and 4; 90 % of them scored
@@ -91,12 +102,12 @@ def build(out: Path, size: dict, res: int, workers: int, family: str = "", radio
     return s1, s2, ood
 
 
-def _label(directory: Path, names, workers: int, radio=()):
+def _label(directory: Path, names, workers: int, radio=(), radio_set: str = "tx-corner"):
     m = read_manifest(directory)
     sets = resolve_label_sets(m, kinds=["radio", "light", "heat"])
     sets = {k: v for k, v in sets.items() if k in names}
     if radio:
-        sets |= resolve_label_sets(m, kinds=["radio"], name="tx-corner", overrides=list(radio))
+        sets |= resolve_label_sets(m, kinds=["radio"], name=radio_set, overrides=list(radio))
     label_dataset(directory, sets, workers=workers)
 
 
@@ -162,7 +173,8 @@ def run(args, results, s1, s2, ood, t0):
     ckpt = args.out / "checkpoints"
     # the priors and the variance not explained by position: no training, so first
     results["stage1"]["position"] = stage1_position_prior(s1)
-    for task, label in FEWSHOT:
+    fewshot = fewshot_sets(getattr(args, "family", ""))
+    for task, label in fewshot:
         p = score_priors(s2, task, label)
         results["unexplained_fraction"][label] = {
             "train": p["unexplained_fraction"], "test": p["unexplained_fraction_test"]}  # fmt: skip
@@ -185,7 +197,7 @@ def run(args, results, s1, s2, ood, t0):
     _save(args, results)
     for name in ("vit", "cnn", "mlp"):
         tuned = train(
-            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label="tx-corner", **dev
+            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label=fewshot[0][1], **dev
         )
         save_checkpoint(ckpt / f"{name}-stage2.pt", *tuned)
         results["stage2"][name] = r = evaluate(*tuned, s2)
@@ -194,7 +206,7 @@ def run(args, results, s1, s2, ood, t0):
             results["ood"][name] = r = evaluate(*tuned, ood)
             _log(results, f"ood {name}", r, t0)
         _save(args, results)
-    for task, label in FEWSHOT:
+    for task, label in fewshot:
         for init in ("pretrained", "scratch"):
             kw = {"init": pre["vit"]} if init == "pretrained" else {"window": 4}
             model = train(
@@ -235,7 +247,7 @@ def print_tables(results):
             print(f"  {n:<10} {_row(results[key][n], areas)}"
                   f"{'' if paper is None else f'   ({paper:.2f})'}")  # fmt: skip
     print("few-shot (50 samples, ViT) PSNR [dB]: pretrained / scratch / position / free space")
-    for task, _ in FEWSHOT:
+    for task, _ in FEWSHOT:  # the same tasks in every family
         cells = [results["fewshot"].get(f"{task}/{k}") for k in ("pretrained", "scratch", *PRIORS)]
         print("  " + f"{task:<6} " + " / ".join("-" if c is None else f"{c['global']['psnr_db']:6.2f}"
                                                for c in cells))  # fmt: skip

@@ -92,6 +92,25 @@ class BatchReads:
         dtype = self._open(lrec["file"], lrec)[name].dtype
         return self._fill(samples, name, np.empty((len(samples),) + self._shape(), dtype))
 
+    def _draw_rows(self, samples: np.ndarray, name: str) -> np.ndarray:
+        """``(len(samples), ...)`` float64 rows of the per-scene draw ``name`` (each shard's
+        column read whole: a few numbers per sample)."""
+        from .store import DRAWS_GROUP
+
+        rows = []
+        shard = np.searchsorted(self._first, samples, side="right") - 1
+        cols = {}
+        for j, s in enumerate(shard.tolist()):
+            rec = self._shards[s]
+            if s not in cols:
+                ds = self._open(rec["file"], rec)[f"{DRAWS_GROUP}/{name}"]
+                cols[s] = np.empty(ds.shape, ds.dtype)
+                self._guard(rec, name, ds.read_direct, cols[s])
+            rows.append(cols[s][samples[j] - rec["first_sample"]])
+        if not rows:
+            return np.zeros((0,), np.float64)
+        return np.stack(rows).astype(np.float64)
+
     def get_batch(self, indices) -> dict:
         """Items ``indices`` stacked: the keys of ``self[i]``, each with a leading batch axis.
 
@@ -105,8 +124,9 @@ class BatchReads:
         dict of numpy arrays
             ``depth`` ``(B, k, ny, nx)`` for stage 1 (``(B, ny, nx)`` without a window),
             ``target`` ``(B, ny, nx)``, ``valid`` ``(B, ny, nx)`` bool for stage 2,
-            ``sample_index``, ``sequence_id``, ``frame_index`` ``(B,)`` int64; equal, item by
-            item, to what ``self[i]`` returns (tested).
+            ``sample_index``, ``sequence_id``, ``frame_index`` ``(B,)`` int64, and the draws
+            of :attr:`draws` ``(B, ...)`` float64; equal, item by item, to what ``self[i]``
+            returns (tested).
         """
         idx = np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices)
         idx = idx.astype(np.int64).ravel()
@@ -135,6 +155,8 @@ class BatchReads:
             self._fill(frames, "depth", depth.reshape((b * k,) + shape))
         else:
             out["depth"] = self._fill(sample, "depth", np.empty((b,) + shape, self.dtype))
+        for name in self.draws:
+            out[name] = self._draw_rows(sample, name)
         if self.task == "stage2":
             target = self._label_maps(sample, self.target_field)
             out["target"] = np.nan_to_num(target).astype(self.dtype)

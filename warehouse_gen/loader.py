@@ -15,7 +15,11 @@ Views (``task``):
   targets read as 0).
 - ``"depth"``: single frames.
 
-Every item also holds ``sample_index``, ``sequence_id`` and ``frame_index`` (of the target).
+Every item also holds ``sample_index``, ``sequence_id`` and ``frame_index`` (of the target),
+and in the ``stage2`` and ``depth`` views of a dataset with per-scene draws (its ``draws``
+section; :attr:`WhgenDataset.draws` names them) the scene's draws: ``tx_m`` (3,),
+``lamps_m`` (L, 3), ``heat_sources_m`` (H, 2) [m] and ``heat_power_w_per_m`` (H,) [W/m],
+float64, lamps and sources padded with NaN rows (docs/dataset-card.md).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from .batches import DEFAULT_CACHE_MB, BatchReads
-from .store import DEFAULT_TARGET, LABEL_FIELDS, MANIFEST, file_matches
+from .store import DEFAULT_TARGET, DRAWS_GROUP, LABEL_FIELDS, MANIFEST, draw_fields, file_matches
 from .text import plural
 
 TASKS = ("stage1", "stage2", "depth")
@@ -120,6 +124,10 @@ class WhgenDataset(BatchReads):
         self._first = [int(s["first_sample"]) for s in self._shards]
         self._frames = int(m["frames_per_sequence"])
         self.grid = m["grid"]
+        #: Names of the per-scene draws every item of a stage2 or depth view holds.
+        self.draws = tuple(draw_fields((m.get("config") or {}).get(DRAWS_GROUP)))
+        if task == "stage1":
+            self.draws = ()
         self.label, self.target_field, self._label_files = None, None, {}
         if task == "stage2":
             self._setup_label(label, target_field)
@@ -272,6 +280,10 @@ class WhgenDataset(BatchReads):
             ).astype(self.dtype)
         else:
             out["depth"] = self._depth(sample).astype(self.dtype)
+        if self.draws:
+            rec, local = self._locate(sample)
+            out.update({n: np.asarray(self._read(rec, f"{DRAWS_GROUP}/{n}", local), np.float64)
+                        for n in self.draws})  # fmt: skip
         if self.task == "stage2":
             rec, local = self._locate(sample)
             lrec = self._label_files.get(rec["file"])

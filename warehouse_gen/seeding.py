@@ -14,6 +14,7 @@ STREAM_VARIANT = 1  # augmentation variant v of base scene b
 STREAM_SAMPLE = 2  # per-frame draws of global sample i (fill noise)
 STREAM_LABEL = 3  # label draws of global sample i (the SBR ray-lattice rotation)
 STREAM_LAYOUT = 4  # layout draws of base scene b (the ``layouts`` section; diverse presets)
+STREAM_DRAWS = 5  # per-scene draws of sequence (b, v): transmitter, lamps, heat sources
 
 
 def seed_sequence(root_seed: int, *key: int) -> np.random.SeedSequence:
@@ -48,3 +49,15 @@ def label_rng(root_seed: int, sample_index: int) -> np.random.Generator:
 def layout_rng(root_seed: int, base: int) -> np.random.Generator:
     """Generator of the layout draws of base scene ``base`` (``layouts`` section)."""
     return np.random.default_rng(seed_sequence(root_seed, STREAM_LAYOUT, base))
+
+
+#: Sub-streams of :data:`STREAM_DRAWS`: one per kind of draw, so that switching one kind on or
+#: off never changes the draws of another.
+DRAW_KINDS = {"tx": 0, "lamps": 1, "heat_sources": 2}
+
+
+def draws_rng(root_seed: int, base: int, variant: int, kind: str) -> np.random.Generator:
+    """Generator of the per-scene draws of ``kind`` (a key of :data:`DRAW_KINDS`) of variant
+    ``variant`` of base scene ``base`` (the ``draws`` section)."""
+    key = (STREAM_DRAWS, base, variant, DRAW_KINDS[kind])
+    return np.random.default_rng(seed_sequence(root_seed, *key))

@@ -31,11 +31,14 @@ class Config:
         return iter(())
 
     def to_dict(self) -> dict:
-        """Plain data (JSON / YAML safe) with every field resolved."""
-        return _plain(self)
+        """Plain data (JSON / YAML safe) with every field resolved (a nested config as its own
+        ``to_dict`` gives it, so a section that leaves out unused keys does so anywhere)."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclasses.fields(self)}
 
 
 def _plain(value):
+    if isinstance(value, Config):
+        return value.to_dict()
     if dataclasses.is_dataclass(value):
         return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, Mapping):

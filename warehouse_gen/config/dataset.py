@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from warehouse_gen.store.schema import LABEL_NAME
 
 from .base import Config
+from .draws import DrawsConfig
 from .labelsets import LabelSetConfig
 from .layouts import FLOAT_RANGES, INT_RANGES, LayoutsConfig
 from .sections import (
@@ -45,6 +46,7 @@ class DatasetConfig(Config):
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     ood: OODConfig = field(default_factory=OODConfig)
     layouts: LayoutsConfig = field(default_factory=LayoutsConfig)
+    draws: DrawsConfig = field(default_factory=DrawsConfig)
     sequences: SequenceConfig = field(default_factory=SequenceConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
     storage: StorageConfig = field(default_factory=StorageConfig)
@@ -58,6 +60,7 @@ class DatasetConfig(Config):
                 yield f"labels.{name}", "label-set names may hold letters, digits, '-' and '_' only"
         yield from self._fit_problems()
         yield from self._layout_problems()
+        yield from self._draw_problems()
         for name, (x0, y0, x1, y1) in self.areas.items():
             if not (0 <= x0 < x1 <= 1 and 0 <= y0 < y1 <= 1):
                 yield (
@@ -164,12 +167,33 @@ class DatasetConfig(Config):
         for key, message in smallest:
             yield f"layouts ({key})", f"the smallest draw does not fit: {message}"
 
+    def _draw_problems(self):
+        """Drawn heights inside the room and above every obstacle (so that no moving obstacle
+        ever holds a drawn transmitter or lamp)."""
+        d = self.draws
+        tallest = max([k.height_m for k in self.obstacles.kinds().values() if k.count] or [0.0])
+        below = f"inside the room (height {self.room.height_m} m) and above the tallest obstacle ({tallest} m)"  # fmt: skip
+        if d.tx.enabled and not tallest < d.tx.height_m[0] <= d.tx.height_m[1] < self.room.height_m:
+            yield "draws.tx.height_m", f"must be {below}, got {list(d.tx.height_m)}"
+        lamp_z = self.room.height_m - d.lamps.below_ceiling_m
+        if d.lamps.enabled and not tallest < lamp_z < self.room.height_m:
+            yield (
+                "draws.lamps.below_ceiling_m",
+                f"puts lamps at {lamp_z} m: must be {below}, got {d.lamps.below_ceiling_m}",
+            )
+        free = min(self.room.size_x_m, self.room.size_y_m) - 2 * d.clearance_m
+        if d.enabled and free <= 0:
+            yield "draws.clearance_m", f"leaves no room between the walls, got {d.clearance_m}"
+
     def to_dict(self) -> dict:
-        """Plain data; an unused ``layouts`` section is left out (so the stored configuration,
-        and every byte of existing presets' datasets, stays what it was before it existed)."""
+        """Plain data; unused ``layouts`` and ``draws`` sections are left out (so the stored
+        configuration, and every byte of existing presets' datasets, stays what it was before
+        they existed)."""
         out = super().to_dict()
         if not self.layouts.enabled:
             out.pop("layouts")
+        if not self.draws.enabled:
+            out.pop("draws")
         return out
 
     def with_layout(self, racks: dict, swap_room: bool = False, problems: bool = False):

@@ -21,11 +21,12 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 from labels import (
     DEFAULT_REFLECTANCE,
     HeatSource,
     IlluminationConfig,
-    LabelConfigError,
     Light,
     ThermalConfig,
     check_lights,
@@ -36,15 +37,21 @@ from labels.radio import RadioConfig, Transmitter
 from warehouse_gen.seeding import STREAM_LABEL
 from warehouse_gen.store import label_fields
 
-from .base import Config
+from .labelbase import LabelSet, _fractions, _library_problems, physics_fields_of
 
 #: The ``corner`` placement: this far from both walls at the (0, 0) corner [m].
 CORNER_INSET_M = 1.0
 
 
+#: The transmitter placement drawn per scene (the dataset's ``draws.tx``).
+SCENE_TX = "scene"
+
+
 def parse_tx(text: str, room_size_m, below_ceiling_m: float) -> tuple[float, float, float]:
     """``corner`` (:data:`CORNER_INSET_M` from both walls at the (0, 0) corner), ``center``
-    or ``X,Y,Z`` metres; named placements hang ``below_ceiling_m`` under the ceiling."""
+    or ``X,Y,Z`` metres; named placements hang ``below_ceiling_m`` under the ceiling.
+    (``scene``, the per-scene draw, is no fixed position: see
+    :meth:`RadioLabelConfig.transmitters`.)"""
     sx, sy, sz = room_size_m
     tx_height_m = float(sz - below_ceiling_m)
     if text == "corner":
@@ -57,74 +64,8 @@ def parse_tx(text: str, room_size_m, below_ceiling_m: float) -> tuple[float, flo
     except ValueError:
         values = ()
     if len(values) != 3:
-        raise ValueError(f"transmitter {text!r} must be corner, center or X,Y,Z in metres")
+        raise ValueError(f"transmitter {text!r} must be corner, center, scene or X,Y,Z in metres")
     return values  # type: ignore[return-value]
-
-
-def physics_fields_of(source, exclude=(), defaults=None):
-    """Class decorator (under ``@dataclass``): append every field of the dataclass ``source``
-    but ``exclude`` to the class, with its name, type and default, so that a label set offers
-    the library's keys without repeating them. ``defaults`` gives a field another default (say
-    why where it is used). Stacked decorators apply bottom-up: the lowest one's fields come
-    first, after the class's own."""
-    defaults = defaults or {}
-
-    def add(cls):
-        annotations = dict(cls.__dict__.get("__annotations__", {}))
-        for f in dataclasses.fields(source):
-            if f.name in exclude or f.name in annotations:
-                continue
-            annotations[f.name] = f.type
-            setattr(cls, f.name, defaults.get(f.name, f.default))
-        cls.__annotations__ = annotations
-        return cls
-
-    return add
-
-
-def _library_problems(build, rename=None):
-    """The ``(field, message)`` problems the library reports when ``build()`` makes its
-    object, under the label set's names (``rename``: library field -> label-set key)."""
-    try:
-        build()
-    except LabelConfigError as err:
-        for key, message in err.problems:
-            yield (rename or {}).get(key, key), message
-
-
-def _fractions(obj, name):
-    for i, p in enumerate(getattr(obj, name)):
-        if not all(0.0 <= v <= 1.0 for v in p):
-            yield f"{name}[{i}]", f"must be fractions of the room in [0, 1], got {list(p)}"
-
-
-class LabelSet(Config):
-    """What every label-set config offers the label pipeline (``kind`` is its tag)."""
-
-    def library_fields(self, source, exclude=()) -> dict:
-        """This set's values of the fields of library class ``source`` (by name)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(source)
-                if f.name not in exclude}  # fmt: skip
-
-    def range_attrs(self) -> dict:
-        """Attributes of the normalised map's range, stored in every label shard."""
-        raise NotImplementedError
-
-    def settings(self, room_size_m) -> dict:
-        """Everything the set resolves to in this room (the manifest entry, digested)."""
-        raise NotImplementedError
-
-    def check(self, scene, room_size_m) -> None:
-        """Refuse (``LabelInputError``) a scene this set cannot label, before any work (heat
-        sources are checked against the grid with each map)."""
-
-    def fields(self) -> dict:
-        """The maps this set's label shards hold: name -> (dtype, unit)."""
-        return label_fields(self.kind)
-
-    def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
-        """The maps of one scene, by the names of :meth:`fields`."""
-        raise NotImplementedError
 
 
 #: A sector antenna of a label set aims from its corner at the room diagonal, 10 degrees
@@ -141,8 +82,9 @@ class RadioLabelConfig(LabelSet):
     :class:`labels.radio.RadioConfig` but ``seed`` (which comes from the dataset's root seed
     and the sample).
 
-    ``tx`` lists transmitters as ``corner``, ``center`` or ``"x,y,z"``. Named placements are
-    ceiling mounts ``tx_below_ceiling_m`` under the ceiling.
+    ``tx`` lists transmitters as ``corner``, ``center``, ``"x,y,z"`` or ``scene`` (at most
+    once: the transmitter each scene draws, ``draws/tx_m`` of a dataset with ``draws.tx``).
+    Named placements are ceiling mounts ``tx_below_ceiling_m`` under the ceiling.
     """
 
     kind: Literal["radio"] = "radio"
@@ -161,6 +103,10 @@ class RadioLabelConfig(LabelSet):
         if not self.tx:
             yield "tx", "needs at least one transmitter"
         for i, t in enumerate(self.tx):
+            if t == SCENE_TX:
+                if self.tx.index(t) != i:
+                    yield f"tx[{i}]", "scene may be listed once (each scene draws one transmitter)"
+                continue
             try:
                 parse_tx(t, (1.0, 1.0, 1.0), 0.0)
             except ValueError as err:
@@ -171,10 +117,20 @@ class RadioLabelConfig(LabelSet):
         yield from _library_problems(lambda: Transmitter((0.0, 0.0, 0.0), **shared))
         yield from _library_problems(self.radio_config)
 
-    def transmitters(self, room_size_m) -> list[Transmitter]:
+    def transmitters(self, room_size_m, draws=None) -> list[Transmitter]:
+        """The transmitters of one scene (``scene``: its drawn ``tx_m`` from ``draws``)."""
         shared = self.library_fields(Transmitter, exclude=("position_m",))
-        return [Transmitter(parse_tx(t, room_size_m, self.tx_below_ceiling_m), **shared)
+        return [Transmitter(tuple(self._drawn(draws, "tx_m")) if t == SCENE_TX
+                            else parse_tx(t, room_size_m, self.tx_below_ceiling_m), **shared)
                 for t in self.tx]  # fmt: skip
+
+    def uses_draws(self) -> tuple[str, ...]:
+        return ("tx_m",) if SCENE_TX in self.tx else ()
+
+    def fixed_transmitters(self, room_size_m) -> list[Transmitter]:
+        """The transmitters every scene shares (all but ``scene``)."""
+        kept = tuple(t for t in self.tx if t != SCENE_TX)
+        return RadioLabelConfig.transmitters(dataclasses.replace(self, tx=kept), room_size_m) if kept else []  # fmt: skip
 
     def radio_config(self, seed: int = 0) -> RadioConfig:
         """The library's RadioConfig: every field of it that this label set shares, by name."""
@@ -184,28 +140,34 @@ class RadioLabelConfig(LabelSet):
         return {"rss_floor_dbm": self.rss_floor_dbm, "rss_max_dbm": self.rss_max_dbm}
 
     def settings(self, room_size_m) -> dict:
-        return {
+        """The manifest entry: ``transmitters`` those every scene shares; with ``scene`` also
+        ``scene_transmitter``, the settings of the drawn one (its position is per scene)."""
+        out = {
             "label_config": self.to_dict(),
-            "transmitters": [dataclasses.asdict(t) for t in self.transmitters(room_size_m)],
+            "transmitters": [dataclasses.asdict(t) for t in self.fixed_transmitters(room_size_m)],
             "radio_config": {
                 k: v for k, v in dataclasses.asdict(self.radio_config()).items() if k != "seed"
             },
             "sbr_seed": f"SeedSequence(root_seed, spawn_key=({STREAM_LABEL}, sample_index))",
         }
+        if self.uses_draws():
+            shared = self.library_fields(Transmitter, exclude=("position_m",))
+            out["scene_transmitter"] = {"position_m": "draws/tx_m", **shared}
+        return out
 
-    def check(self, scene, room_size_m) -> None:
+    def check(self, scene, room_size_m, draws=None) -> None:
         from labels.radio import check_inputs  # the solver loads on first use
 
-        check_inputs(scene, self.transmitters(room_size_m), self.radio_config())
+        check_inputs(scene, self.transmitters(room_size_m, draws), self.radio_config())
 
     def fields(self) -> dict:
         """The radio maps, and with ``channel`` the channel maps (docs/channel.md)."""
         return label_fields(self.kind, self.channel)
 
-    def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
+    def compute(self, scene, grid, room_size_m, rng, threads: int = 1, draws=None) -> dict:
         from labels.radio import label_radio
 
-        r = label_radio(scene, self.transmitters(room_size_m), grid, self.radio_config(),
+        r = label_radio(scene, self.transmitters(room_size_m, draws), grid, self.radio_config(),
                         rng=rng, threads=threads)  # fmt: skip
         return {"rss_dbm": r.rss_dbm, "path_gain_db": r.path_gain_db, "rqmap": r.rqmap,
                 "los": r.los, "valid": r.valid, **r.channel}  # fmt: skip
@@ -228,9 +190,12 @@ class LightLabelConfig(LabelSet):
     """An illumination label set: point lights (``intensity_cd`` and ``distribution`` of
     :class:`labels.Light`, shared by all) at room fractions ``lights_frac`` hanging
     ``below_ceiling_m`` under the ceiling, and every field of :class:`labels.IlluminationConfig`
-    (its ``reflectance`` mapping as the three keys of :data:`REFLECTANCE_KEYS`)."""
+    (its ``reflectance`` mapping as the three keys of :data:`REFLECTANCE_KEYS`).
+    ``lights: scene`` places them instead where each scene drew its lamps (``draws/lamps_m``
+    of a dataset with ``draws.lamps``; ``lights_frac`` and ``below_ceiling_m`` unused)."""
 
     kind: Literal["light"] = "light"
+    lights: Literal["fixed", "scene"] = "fixed"
     lights_frac: tuple[tuple[float, float], ...] = DEFAULT_LIGHTS
     below_ceiling_m: float = 0.5
     floor_reflectance: float = DEFAULT_REFLECTANCE["floor"]
@@ -248,9 +213,18 @@ class LightLabelConfig(LabelSet):
         rename = {f"reflectance.{face}": key for key, face in REFLECTANCE_KEYS.items()}
         yield from _library_problems(self.illumination_config, rename)
 
-    def lights(self, room_size_m) -> list[Light]:
+    def to_dict(self) -> dict:
+        return self._without_default(super().to_dict(), "lights", "fixed")
+
+    def uses_draws(self) -> tuple[str, ...]:
+        return ("lamps_m",) if self.lights == "scene" else ()
+
+    def placed_lights(self, room_size_m, draws=None) -> list[Light]:
+        """The lights of one scene: fixed, or its drawn lamps (``lights: scene``)."""
         sx, sy, sz = room_size_m
         shared = self.library_fields(Light, exclude=("position_m",))
+        if self.lights == "scene":
+            return [Light(tuple(p), **shared) for p in self._drawn(draws, "lamps_m")]
         return [Light((fx * sx, fy * sy, sz - self.below_ceiling_m), **shared)
                 for fx, fy in self.lights_frac]  # fmt: skip
 
@@ -263,17 +237,22 @@ class LightLabelConfig(LabelSet):
         return {"lux_min": 0.0, "lux_max": self.lux_max}
 
     def settings(self, room_size_m) -> dict:
+        drawn = self.lights == "scene"
+        shared = self.library_fields(Light, exclude=("position_m",))
+        lights = ([{"position_m": "draws/lamps_m", **shared}] if drawn else
+                  [dataclasses.asdict(light) for light in self.placed_lights(room_size_m)])  # fmt: skip
         return {
             "label_config": self.to_dict(),
-            "lights": [dataclasses.asdict(light) for light in self.lights(room_size_m)],
+            "lights": lights,
             "illumination_config": dataclasses.asdict(self.illumination_config()),
         }
 
-    def check(self, scene, room_size_m) -> None:
-        check_lights(scene, self.lights(room_size_m))
+    def check(self, scene, room_size_m, draws=None) -> None:
+        check_lights(scene, self.placed_lights(room_size_m, draws))
 
-    def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
-        m = label_illumination(scene, self.lights(room_size_m), grid, self.illumination_config())
+    def compute(self, scene, grid, room_size_m, rng, threads: int = 1, draws=None) -> dict:
+        lights = self.placed_lights(room_size_m, draws)
+        m = label_illumination(scene, lights, grid, self.illumination_config())
         return {
             "illuminance_lux": m.illuminance_lux,
             "illuminance_norm": m.normalised,
@@ -288,9 +267,13 @@ class HeatLabelConfig(LabelSet):
     """A temperature label set: heat sources (``power_w_per_m`` of :class:`labels.HeatSource`,
     shared by all) at room fractions ``sources_frac``, and every field of
     :class:`labels.ThermalConfig`; ``boundary`` ``insulated`` is refused, as a room with heat
-    sources and insulated walls has no steady state."""
+    sources and insulated walls has no steady state. ``sources: scene`` places them instead
+    where each scene drew its sources, each with its drawn power (``draws/heat_sources_m``
+    and ``draws/heat_power_w_per_m`` of a dataset with ``draws.heat_sources``;
+    ``sources_frac`` and ``power_w_per_m`` unused)."""
 
     kind: Literal["heat"] = "heat"
+    sources: Literal["fixed", "scene"] = "fixed"
     sources_frac: tuple[tuple[float, float], ...] = DEFAULT_SOURCES
 
     def _problems(self):
@@ -303,8 +286,19 @@ class HeatLabelConfig(LabelSet):
         yield from _library_problems(lambda: HeatSource((0.0, 0.0), **shared))
         yield from _library_problems(self.thermal_config)
 
-    def sources(self, room_size_m) -> list[HeatSource]:
+    def to_dict(self) -> dict:
+        return self._without_default(super().to_dict(), "sources", "fixed")
+
+    def uses_draws(self) -> tuple[str, ...]:
+        return ("heat_sources_m", "heat_power_w_per_m") if self.sources == "scene" else ()
+
+    def placed_sources(self, room_size_m, draws=None) -> list[HeatSource]:
+        """The sources of one scene: fixed, or its drawn ones (``sources: scene``)."""
         sx, sy, _ = room_size_m
+        if self.sources == "scene":
+            xy = self._drawn(draws, "heat_sources_m")
+            power = np.asarray(draws["heat_power_w_per_m"], np.float64)[: len(xy)]
+            return [HeatSource(tuple(p), float(w)) for p, w in zip(xy, power)]
         shared = self.library_fields(HeatSource, exclude=("position_m",))
         return [HeatSource((fx * sx, fy * sy), **shared) for fx, fy in self.sources_frac]
 
@@ -320,12 +314,22 @@ class HeatLabelConfig(LabelSet):
     def settings(self, room_size_m) -> dict:
         return {
             "label_config": self.to_dict(),
-            "sources": [dataclasses.asdict(s) for s in self.sources(room_size_m)],
+            "sources": (
+                [
+                    {
+                        "position_m": "draws/heat_sources_m",
+                        "power_w_per_m": "draws/heat_power_w_per_m",
+                    }
+                ]
+                if self.uses_draws()
+                else [dataclasses.asdict(s) for s in self.placed_sources(room_size_m)]
+            ),  # fmt: skip
             "thermal_config": dataclasses.asdict(self.thermal_config()),
         }
 
-    def compute(self, scene, grid, room_size_m, rng, threads: int = 1) -> dict:
-        m = label_temperature(scene, self.sources(room_size_m), grid, self.thermal_config())
+    def compute(self, scene, grid, room_size_m, rng, threads: int = 1, draws=None) -> dict:
+        sources = self.placed_sources(room_size_m, draws)
+        m = label_temperature(scene, sources, grid, self.thermal_config())
         return {
             "temperature_c": m.temperature_c,
             "temperature_norm": m.normalised,

@@ -29,6 +29,7 @@ from warehouse_gen.store import (
     config_digest,
     file_matches,
     label_file,
+    read_draws,
     read_grid_and_index,
     read_journal,
     read_manifest,
@@ -49,8 +50,17 @@ def preflight(directory: Path, manifest: dict, cfg) -> None:
     frequency) before anything is written."""
     if not manifest.get("shards"):
         raise WhgenError(f"{directory}: the dataset has no scene shards")
-    scene = read_scenes(directory / manifest["shards"][0]["file"], [0])[0]
-    cfg.check(label_scene(scene), scene.room_size_m)
+    first = directory / manifest["shards"][0]["file"]
+    scene = read_scenes(first, [0])[0]
+    draws = read_draws(first)
+    missing = [name for name in cfg.uses_draws() if name not in draws]
+    if missing:
+        raise WhgenError(
+            f"{directory}: a {cfg.kind} label set placed per scene needs draws, but the scene "
+            f"shards hold no draws/{missing[0]} (generate the dataset with the draws section on: "
+            "docs/scene-model.md)"
+        )
+    cfg.check(label_scene(scene), scene.room_size_m, {k: v[0] for k, v in draws.items()})
 
 
 def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, attrs, storage,
@@ -68,11 +78,13 @@ def build_label_shard(directory, scene_rec: dict, name: str, cfg, root_seed, att
     grid_attrs, index = read_grid_and_index(src)
     grid = GridSpec.from_attrs(grid_attrs)
     scenes = read_scenes(src)
+    draws = read_draws(src) if cfg.uses_draws() else {}
     fields = cfg.fields()
     maps = {k: np.empty((len(scenes),) + grid.shape, dtype) for k, (dtype, _) in fields.items()}
     for j, scene in enumerate(scenes):
         result = cfg.compute(label_scene(scene), grid, scene.room_size_m,
-                             label_rng(root_seed, int(index[j])), threads=threads)  # fmt: skip
+                             label_rng(root_seed, int(index[j])), threads=threads,
+                             draws={k: v[j] for k, v in draws.items()})  # fmt: skip
         for k in maps:
             maps[k][j] = result[k]
         if tick is not None:

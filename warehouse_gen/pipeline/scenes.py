@@ -17,8 +17,10 @@ from warehouse_gen import __version__
 from warehouse_gen.config import DatasetConfig
 from warehouse_gen.errors import WhgenError
 from warehouse_gen.generation import area_rects_m, sequence_spec
+from warehouse_gen.generation.draws import draw_rows, scene_draws
 from warehouse_gen.seeding import sample_seed
 from warehouse_gen.store import (
+    DRAW_UNITS,
     JOURNAL,
     MANIFEST,
     SCENE_UNITS,
@@ -28,6 +30,7 @@ from warehouse_gen.store import (
     carry_labels,
     claim_output,
     config_digest,
+    draw_fields,
     file_matches,
     previous_manifest,
     sha256_file,
@@ -57,7 +60,7 @@ def dataset_attrs(config: DatasetConfig, preset: str | None) -> dict:
             k: v.tolist()
             for k, v in area_rects_m(config.areas, room.size_x_m, room.size_y_m).items()
         },
-        "units_json": SCENE_UNITS,
+        "units_json": SCENE_UNITS | (DRAW_UNITS if config.draws.enabled else {}),
     }
 
 
@@ -96,12 +99,17 @@ def build_scene_shard(config: DatasetConfig, task: ShardTask, out_dir, attrs: di
     meta = {k: np.empty(n, dtype=np.float64 if k == "time_s" else np.int64) for k in (
         "sample_index", "sequence_id", "base_scene", "variant", "frame_index", "time_s")}  # fmt: skip
     meta["seed"] = np.empty(n, dtype=np.uint64)
+    draws = {name: np.empty((n,) + tail) for name, (_, tail) in draw_fields(config.draws).items()}
     scenes = []
-    spec, spec_key = None, None
+    spec, spec_key, rows = None, None, {}
     for j, index in enumerate(range(task.start, task.stop)):
         sid = sample_id(config, index)
         if spec_key != (sid.base, sid.variant):
             spec, spec_key = sequence_spec(config, sid.base, sid.variant), (sid.base, sid.variant)
+            if draws:
+                rows = draw_rows(config, scene_draws(config, spec, sid.base, sid.variant))
+        for name, row in rows.items():
+            draws[name][j] = row
         _, t, scene, d = make_sample(config, index, spec)
         depth[j] = d
         scenes.append(scene)
@@ -115,7 +123,7 @@ def build_scene_shard(config: DatasetConfig, task: ShardTask, out_dir, attrs: di
     shard_attrs = dict(attrs, split=task.split, shard_index=task.index, shard_count=task.count,
                        first_sample=task.start)  # fmt: skip
     path = Path(out_dir) / task.file
-    write_scene_shard(path, depth, meta, scenes, shard_attrs, config.storage)
+    write_scene_shard(path, depth, meta, scenes, shard_attrs, config.storage, draws)
     return ShardRecord(task.file, task.split, n, task.start, path.stat().st_size, sha256_file(path))
 
 

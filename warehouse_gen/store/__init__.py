@@ -31,9 +31,12 @@ from .manifest import (
     stale_label_sets,
     write_json_atomic,
 )
-from .reader import check_shard, read_grid_and_index, read_rows, read_scenes
+from .reader import check_shard, read_draws, read_grid_and_index, read_rows, read_scenes
 from .schema import (
     DEFAULT_TARGET,
+    DRAW_FIELDS,
+    DRAW_UNITS,
+    DRAWS_GROUP,
     IMPORT_UNITS,
     JOURNAL,
     LABEL_FIELDS,
@@ -43,6 +46,7 @@ from .schema import (
     SCENE_UNITS,
     SCHEMA_VERSION,
     TMP_NAME,
+    draw_fields,
     entry_has_channel,
     label_fields,
     label_file,
@@ -54,6 +58,9 @@ from .writer import write_label_shard, write_scene_shard
 
 __all__ = [
     "DEFAULT_TARGET",
+    "DRAWS_GROUP",
+    "DRAW_FIELDS",
+    "DRAW_UNITS",
     "IMPORT_UNITS",
     "JOURNAL",
     "LABELS_DIR",
@@ -72,6 +79,7 @@ __all__ = [
     "check_shard",
     "claim_output",
     "config_digest",
+    "draw_fields",
     "ensure_parent",
     "file_matches",
     "label_file",
@@ -80,6 +88,7 @@ __all__ = [
     "label_units",
     "locate_sample",
     "previous_manifest",
+    "read_draws",
     "read_grid_and_index",
     "read_journal",
     "read_manifest",

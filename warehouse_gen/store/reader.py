@@ -16,7 +16,7 @@ from warehouse_gen.errors import ShardError
 from warehouse_gen.scene import Scene, SurfaceMesh
 
 from .files import file_matches
-from .schema import GEOMETRY_FIELDS, MAX_ATTR_BYTES, SURFACE_FIELDS
+from .schema import DRAWS_GROUP, GEOMETRY_FIELDS, MAX_ATTR_BYTES, SURFACE_FIELDS
 
 
 def _h5py():
@@ -145,6 +145,17 @@ def read_grid_and_index(path) -> tuple[dict, np.ndarray]:
             return json.loads(read_attr(f, "grid_json", path)), f["sample_index"][...]
     except (OSError, KeyError, ValueError, RuntimeError) as err:
         raise ShardError(f"{path}: not a readable whgen scene shard ({err})") from err
+
+
+def read_draws(path) -> dict[str, np.ndarray]:
+    """The per-scene draws of a scene shard: ``draws/<name>`` -> (N, ...) float64 (see
+    :data:`~warehouse_gen.store.schema.DRAW_FIELDS`); empty for a shard without draws."""
+    try:
+        with _h5py().File(path, "r") as f:
+            g = f.get(DRAWS_GROUP)
+            return {} if g is None else {name: g[name][...] for name in g}
+    except (OSError, KeyError, RuntimeError) as err:
+        raise ShardError(f"{path}: cannot read its draws ({err})") from None
 
 
 def read_rows(path, names, index: int) -> list[np.ndarray]:

@@ -84,9 +84,42 @@ SURFACE_FIELDS = {
     "sheet_thickness_m": (np.float32, ()),
 }
 
+#: Group of a scene shard holding the per-scene draws (only where the dataset's ``draws``
+#: section is on): name -> (dtype, unit, section key of the draw). Rows are per sample
+#: (repeated over a sequence's frames); lamps and sources are padded to the count's upper
+#: bound with NaN rows.
+DRAWS_GROUP = "draws"
+DRAW_FIELDS = {
+    "tx_m": ("float64", "m", "tx"),
+    "lamps_m": ("float64", "m", "lamps"),
+    "heat_sources_m": ("float64", "m", "heat_sources"),
+    "heat_power_w_per_m": ("float64", "W per metre of height", "heat_sources"),
+}
+
+
+def draw_fields(draws) -> dict[str, tuple[str, tuple[int, ...]]]:
+    """The stored draws of a ``draws`` section (a :class:`~warehouse_gen.config.draws.DrawsConfig`
+    or its plain data, as in a manifest's ``config``; None: none): name -> (dtype, trailing
+    shape of one sample's row), e.g. ``lamps_m`` (L, 3) with L the lamp count's upper bound."""
+    if draws is None:
+        return {}
+    d = draws if isinstance(draws, dict) else draws.to_dict()
+    tails = {}
+    if d.get("tx", {}).get("height_m"):
+        tails["tx_m"] = (3,)
+    if d.get("lamps", {}).get("count"):
+        tails["lamps_m"] = (int(d["lamps"]["count"][1]), 3)
+    if d.get("heat_sources", {}).get("count"):
+        n = int(d["heat_sources"]["count"][1])
+        tails |= {"heat_sources_m": (n, 2), "heat_power_w_per_m": (n,)}
+    return {name: (DRAW_FIELDS[name][0], tail) for name, tail in tails.items()}
+
+
 DEPTH_UNITS = "height above floor / room height, dimensionless in [0, 1]"
 #: ``units_json`` of a generated dataset's scene shards, and of an imported one's.
 SCENE_UNITS = {"depth": DEPTH_UNITS, "time_s": "s", "geometry/boxes": "m"}
+#: ... and, with draws, these too (``draws/<name>``).
+DRAW_UNITS = {f"{DRAWS_GROUP}/{name}": unit for name, (_, unit, _) in DRAW_FIELDS.items()}
 IMPORT_UNITS = {"depth": DEPTH_UNITS, "geometry/surface/vertices": "m"}
 
 #: The maps of a label shard of each kind ((N, ny, nx) each, in this order): name -> (dtype,

@@ -17,6 +17,7 @@ from .files import sha256_file
 from .manifest import read_manifest, stale_label_sets
 from .reader import geometry_problems
 from .schema import (
+    DRAWS_GROUP,
     JOURNAL,
     LABEL_FIELDS,
     LABEL_NAME,
@@ -24,6 +25,7 @@ from .schema import (
     MAX_ATTR_BYTES,
     SAMPLE_FIELDS,
     TMP_NAME,
+    draw_fields,
     entry_has_channel,
     label_fields,
     label_file,
@@ -75,11 +77,17 @@ def _dataset_problems(f, where: str, want: dict) -> list[str]:
     return problems
 
 
-def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype) -> list[str]:
-    """Schema problems of an open scene shard."""
+def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype,
+                      draws: dict | None = None) -> list[str]:  # fmt: skip
+    """Schema problems of an open scene shard; ``draws`` the datasets of its ``draws`` group
+    (:func:`~.schema.draw_fields` of the manifest's configuration; none: no such group)."""
     want = {"depth": ((n_expected,) + tuple(grid_shape), depth_dtype)}
     want.update({k: ((n_expected,), np.dtype(v).name) for k, v in SAMPLE_FIELDS.items()})
+    want.update({f"{DRAWS_GROUP}/{k}": ((n_expected,) + tail, dtype)
+                 for k, (dtype, tail) in (draws or {}).items()})  # fmt: skip
     problems = check_attrs(f, where) + _dataset_problems(f, where, want)
+    if not draws and DRAWS_GROUP in f:
+        problems.append(f"{where}: has a {DRAWS_GROUP!r} group its configuration does not draw")
     return problems + geometry_problems(f, where)
 
 
@@ -142,11 +150,12 @@ def verify_dataset(directory) -> dict:
     grid = m.get("grid", {})
     shape = (int(grid.get("ny", 0)), int(grid.get("nx", 0)))
     dtype = m.get("depth_dtype", "float16")
+    draws = draw_fields(m.get("config", {}).get(DRAWS_GROUP))
     scene_index = {}
     for rec in m.get("shards", []):
         n = int(rec.get("samples", -1))
         _check_file(directory, rec, problems,
-                    lambda f, where, n=n: check_scene_shard(f, where, n, shape, dtype))  # fmt: skip
+                    lambda f, where, n=n: check_scene_shard(f, where, n, shape, dtype, draws))  # fmt: skip
         try:
             with h5py.File(directory / rec["file"], "r") as f:
                 scene_index[rec["file"]] = f["sample_index"][...]

@@ -19,7 +19,7 @@ import numpy as np
 from warehouse_gen.scene import KINDS, MATERIALS, Scene, SurfaceMesh
 
 from .files import replaced_atomically
-from .schema import GEOMETRY_CHUNK, GEOMETRY_FIELDS, SAMPLE_FIELDS, SURFACE_FIELDS
+from .schema import DRAWS_GROUP, GEOMETRY_CHUNK, GEOMETRY_FIELDS, SAMPLE_FIELDS, SURFACE_FIELDS
 
 
 def compression_filters(storage) -> dict:
@@ -68,7 +68,8 @@ def _attrs(f, attrs: dict) -> None:
         )
 
 
-def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict, storage) -> None:
+def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict, storage,
+                      draws: dict | None = None) -> None:  # fmt: skip
     """Write a complete scene shard to ``path`` atomically.
 
     Parameters
@@ -78,6 +79,9 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
     scenes : list of N :class:`Scene`
     attrs : dict of JSON-able values stored as file attributes (dicts become JSON strings)
     storage : StorageConfig
+    draws : dict of (N, ...) float64 arrays, optional
+        The per-scene draws (:func:`~warehouse_gen.store.schema.draw_fields`), written to
+        ``draws/<name>``; None or empty: no ``draws`` group (datasets without draws).
     """
     counts = np.array([len(s) for s in scenes], dtype=np.int64)
     geometry = {
@@ -95,6 +99,10 @@ def write_scene_shard(path, depth, meta: dict, scenes: list[Scene], attrs: dict,
             parts = [getattr(s, name) for s in scenes]
             data = np.concatenate(parts) if parts else np.zeros((0, *tail), dtype)
             _rows(g, name, data, filters)
+        if draws:
+            gd = f.create_group(DRAWS_GROUP)
+            for name, data in draws.items():
+                gd.create_dataset(name, data=np.asarray(data, np.float64), fletcher32=True)
         surface = _shared_surface(scenes)
         if surface is not None:
             gs = g.create_group("surface")

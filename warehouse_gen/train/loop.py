@@ -12,6 +12,7 @@ import torch
 from warehouse_gen.loader import WhgenDataset
 from warehouse_gen.torchdata import TorchDataset
 
+from .channels import batch_channels, channel_context
 from .hardware import amp_enabled, autocast, grad_scaler, resolve_device
 from .metrics import evaluate_maps
 from .models import build_model, n_params
@@ -25,10 +26,27 @@ def learned_target(batch, task: str):
     return batch["target"]
 
 
-def _inputs(batch, in_channels: int):
+def input_context(ds: WhgenDataset):
+    """The :class:`.channels.ChannelContext` of a stage-2 view whose label set places its
+    transmitter, lamps or heat sources per scene (None: depth only)."""
+    if ds.task != "stage2" or ds.label is None:
+        return None
+    return channel_context(ds.manifest, ds.label)
+
+
+def _inputs(batch, in_channels: int, ctx=None):
+    """The model input ``(B, in_channels, ny, nx)``: the window of a stage-1 batch, or a
+    stage-2 frame repeated to ``in_channels`` channels, its last ``k`` replaced by the ``k``
+    draw channels of ``ctx`` (so a stage-1 model fine-tunes with them; docs/training.md)."""
     x = batch["depth"]
     if x.dim() == 3:  # a single frame: repeat it to the model's input channels
-        x = x.unsqueeze(1).expand(-1, in_channels, -1, -1)
+        k = len(ctx.names) if ctx is not None else 0
+        if k >= in_channels:
+            raise ValueError(f"{in_channels} input channels leave no room for depth and {k} draw channels")  # fmt: skip
+        x = x.unsqueeze(1).expand(-1, in_channels - k, -1, -1)
+        if k:
+            extra = torch.from_numpy(batch_channels(ctx, batch))
+            x = torch.cat([x, extra.to(x.dtype)], dim=1)
     return x.contiguous()
 
 
@@ -108,6 +126,7 @@ def train(
         ds = ds.subset(range(min(int(limit), len(ds))))
     test_ds = _split_dataset(directory, task, eval_split, window, ds.label)
     size = int(ds.grid["nx"])
+    ctx = input_context(ds)
     start = 0
     if resume is not None:
         model, base, state = resume
@@ -127,7 +146,8 @@ def train(
         # fine-tunings from one stage-1 model; training it in place let each start from the last)
         model = copy.deepcopy(model)
     else:
-        in_channels = window
+        # a stage-2 frame takes at least one channel, the draws one each
+        in_channels = max(window, 1 + len(ctx.names)) if ctx is not None else window
         model = build_model(model_name, in_channels, size, width)
     model = model.to(dev)
     tds = TorchDataset(ds)
@@ -144,6 +164,7 @@ def train(
         "model": model_name,
         "task": task,
         "in_channels": in_channels,
+        "draw_channels": list(ctx.names) if ctx is not None else [],
         "size": size,
         "width": width,
         "window": window,
@@ -168,7 +189,7 @@ def train(
         loader = torch.utils.data.DataLoader(tds, batch_size=batch_size, sampler=order,
                                              num_workers=workers)  # fmt: skip
         for batch in loader:
-            x = _inputs(batch, in_channels).to(dev, non_blocking=True)
+            x = _inputs(batch, in_channels, ctx).to(dev, non_blocking=True)
             y = learned_target(batch, task).unsqueeze(1).to(dev, non_blocking=True)
             with autocast(dev, use_amp):
                 pred = model(x)
@@ -270,11 +291,12 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
 def _score(model, ds, in_channels: int, task: str) -> dict:
     model.eval()
     dev = next(model.parameters()).device
+    ctx = input_context(ds)
     preds, targets, valid = [], [], []
     t = 0.0
     loader = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=16, num_workers=0)
     for batch in loader:
-        x = _inputs(batch, in_channels).to(dev)
+        x = _inputs(batch, in_channels, ctx).to(dev)
         t0 = time.perf_counter()
         p = model(x)[:, 0].float().cpu()
         t += time.perf_counter() - t0

@@ -7,7 +7,7 @@
 - **free-space prior**: the Friis free-space power from the transmitter(s) to every receiver
   cell, normalised like ``rqmap`` and then rescaled by a least-squares line ``a f + b`` fitted
   on the training targets (clipped to [0, 1]): the map a distance law alone explains. Radio
-  label sets only.
+  label sets only; a set with ``tx: [scene]`` uses each scene's own drawn transmitter.
 - **unexplained fraction**: the share of the label variance (valid cells of all maps pooled)
   left once every cell's own mean is subtracted, ``sum (y - mean_cell)^2 / sum (y - mean)^2``:
   near 0 when a map is mostly a function of position (a weak benchmark), 1 when position
@@ -99,14 +99,25 @@ def friis_rqmap(grid: dict, tx_positions_m, power_dbm, frequency_hz: float, rx_h
     return np.clip((p_dbm - floor_dbm) / (max_dbm - floor_dbm), 0.0, 1.0)
 
 
-def free_space_feature(entry: dict, grid: dict) -> np.ndarray:
-    """The Friis map of a radio label set's manifest ``entry`` (its transmitters and
-    radio config)."""
+def free_space_feature(entry: dict, grid: dict, tx_m=None) -> np.ndarray:
+    """The Friis map of a radio label set's manifest ``entry`` (its transmitters and radio
+    config): (ny, nx), or with ``tx_m`` (N, 3) [m], the scenes' drawn transmitters of a set
+    with ``tx: [scene]``, (N, ny, nx) (each scene's with the fixed ones)."""
     txs = entry["transmitters"]
     rc = entry["radio_config"]
-    return friis_rqmap(grid, [t["position_m"] for t in txs], [t["power_dbm"] for t in txs],
-                       rc["frequency_hz"], rc["rx_height_m"], rc["rss_floor_dbm"],
-                       rc["rss_max_dbm"])  # fmt: skip
+    args = (rc["frequency_hz"], rc["rx_height_m"], rc["rss_floor_dbm"], rc["rss_max_dbm"])
+    pos, power = [t["position_m"] for t in txs], [t["power_dbm"] for t in txs]
+    if "scene_transmitter" not in entry:
+        return friis_rqmap(grid, pos, power, *args)
+    p_scene = entry["scene_transmitter"]["power_dbm"]
+    return np.stack([friis_rqmap(grid, pos + [list(t)], power + [p_scene], *args)
+                     for t in np.asarray(tx_m, np.float64).reshape(-1, 3)])  # fmt: skip
+
+
+def read_draw(ds: WhgenDataset, name: str, limit: int | None = None) -> np.ndarray:
+    """(N, ...) float64: the per-scene draw ``name`` of the first ``limit`` items."""
+    n = len(ds) if limit is None else min(int(limit), len(ds))
+    return np.stack([np.asarray(ds[i][name], np.float64) for i in range(n)] or [np.zeros(3)])[:n]
 
 
 def fit_line(feature, targets, valid) -> tuple[float, float]:
@@ -147,9 +158,14 @@ def score_priors(directory, task: str, label: str | None = None, test_directory=
     }
     entry = train_ds.manifest["labels"][train_ds.label]
     if entry.get("kind") == "radio" and task == "radio":
-        f_tr = free_space_feature(entry, train_ds.grid)
         test_entry = test_ds.manifest["labels"][test_ds.label]
-        f_te = free_space_feature(test_entry, test_ds.grid)
+        f_tr = free_space_feature(
+            entry,
+            train_ds.grid,
+            read_draw(train_ds, "tx_m", limit) if "scene_transmitter" in entry else None,
+        )
+        f_te = free_space_feature(test_entry, test_ds.grid, read_draw(test_ds, "tx_m")
+                                  if "scene_transmitter" in test_entry else None)  # fmt: skip
         a, b = fit_line(f_tr, y_tr, v_tr)
         pred = np.clip(a * np.broadcast_to(f_te, y_te.shape) + b, 0.0, 1.0)
         out["free_space"] = evaluate_maps(pred, y_te, v_te, areas)
