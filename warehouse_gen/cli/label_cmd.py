@@ -28,7 +28,10 @@ from .progress import Progress
     help="Label kinds, comma-separated: radio, light, heat (default: the preset's label sets).",
 )
 @click.option(
-    "--tx", "tx", multiple=True, help="Transmitter: corner, center, scene (drawn per scene) or X,Y,Z in metres (repeatable)."
+    "--tx",
+    "tx",
+    multiple=True,
+    help="Transmitter: corner, center, scene (drawn per scene) or X,Y,Z in metres (repeatable).",
 )
 @click.option("--frequency-hz", type=float, default=None,
               show_default="the label set's, else "
