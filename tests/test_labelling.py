@@ -248,6 +248,12 @@ def test_radio_sets_write_channel_maps_with_units_and_verify_checks_them(dataset
     with h5py.File(dataset / m["labels"]["plain"]["shards"][0]["file"], "r") as f:
         assert "toa_s" not in f
     assert run("verify", dataset).exit_code == 0
+    with h5py.File(path, "r+") as f:  # a valid cell without finite power: verify names it
+        cell = tuple(np.argwhere(f["valid"][...].astype(bool))[0])
+        f["rss_dbm"][cell] = np.nan
+    result = run("verify", dataset)
+    assert_handled(result, 1)
+    assert f"{path.relative_to(dataset)}: rss_dbm is not finite in 1 valid cell(s)" in result.output
     with h5py.File(path, "r+") as f:  # a channel map lost: verify names it
         del f["delay_spread_s"]
     result = run("verify", dataset)

@@ -12,7 +12,11 @@ from scipy.special import erfc
 from labels.electromagnetics import slab_coefficients, unpolarised_power, wavelength_m
 from labels.materials import MATERIALS
 from labels.radio.interactions import er_split, lambertian_directions, slab_power
-from labels.radio.knife_edges import multi_edge_field, single_edge_field
+from labels.radio.knife_edges import (
+    guarded_multi_edge_field,
+    multi_edge_field,
+    single_edge_field,
+)
 from labels.radio.photon_map import PhotonMap
 from labels.radio.surfaces import slab_table
 from labels.radio.utd import grazing_reflection, transition_function, wedge_coefficient
@@ -135,6 +139,23 @@ def test_two_and_three_unequal_edges_at_grazing_match_the_orthant_closed_forms()
         closed = 0.5**n + sum(np.arcsin(corr[i, j]) for i, j in pairs) / (2 ** (n - 1) * np.pi)
         a = multi_edge_field([r], [[0.0] * n], LAM)[0]
         assert abs(20 * np.log10(abs(a) / closed)) < CLOSED_FORM_DB
+
+
+def test_a_chain_outside_its_reach_falls_back_to_its_main_edge():
+    """Two rack tops metres above the line millimetres from the transmitter (a drawn
+    transmitter beside a rack gave this path; the chain overflowed to NaN there): the guarded
+    field is finite and is P.526's single edge of the largest nu; paths the chain handles keep
+    its value exactly."""
+    r, h = np.array([[1e-3, 1e-3, 4.1876]]), np.array([[2.371, 3.8737]])
+    with np.errstate(over="ignore", invalid="ignore"):
+        assert not np.isfinite(multi_edge_field(r, h, LAM)[0])
+    d1 = np.cumsum(r[0])[:-1]
+    nu = h[0] * np.sqrt(2 * r.sum() / (LAM * d1 * (r.sum() - d1)))
+    guarded = guarded_multi_edge_field(r, h, LAM)[0]
+    assert guarded == single_edge_field(nu.max()) and abs(guarded) ** 2 < 1e-6
+    ok_r, ok_h = [[20, 5, 20], [10, 1, 9]], [[1.0, 0.5], [0.3, 0.3]]
+    np.testing.assert_array_equal(guarded_multi_edge_field(ok_r, ok_h, LAM),
+                                  multi_edge_field(ok_r, ok_h, LAM))  # fmt: skip
 
 
 def p526_two_edges_db(a, b, c, h1, h2):

@@ -279,7 +279,7 @@ def test_input_channels_have_the_right_shape_and_values(labelled):
 def test_trainer_inputs_end_with_the_draw_channels(labelled):
     torch = pytest.importorskip("torch")
     from warehouse_gen.torchdata import TorchDataset
-    from warehouse_gen.train.loop import _inputs, input_context, train
+    from warehouse_gen.train.loop import _inputs, evaluate, input_context, train
 
     _, out = labelled
     ds = WhgenDataset(out, "train", "stage2", label="heat")
@@ -294,6 +294,9 @@ def test_trainer_inputs_end_with_the_draw_channels(labelled):
         assert np.allclose(x[j, 3].numpy(), want)
     model, config = train("cnn", out, "heat", epochs=1, batch_size=2, window=1, label="heat")
     assert config["in_channels"] == 2 and config["draw_channels"] == ["heat_sources"]
+    assert np.isfinite(evaluate(model, config, out, "train")["global"]["psnr_db"])
+    with pytest.raises(ValueError, match="trained with none"):  # inputs the model never saw
+        evaluate(model, {**config, "draw_channels": []}, out, "train")
 
 
 def test_free_space_prior_uses_each_scenes_transmitter(labelled):

@@ -34,6 +34,10 @@ CONCAVE_NODES = 64
 #: Paths evaluated together (bounds memory at PATH_BATCH * NODES^2 complex numbers).
 PATH_BATCH = 2048
 
+#: |A| above which the chain has failed (:func:`guarded_multi_edge_field`): one edge peaks at
+#: |F| = 1.17 (ITU-R P.526-15 Fig. 9), and edges in a row only block more.
+FIELD_MAX = 2.0
+
 _C = np.exp(-1j * np.pi / 4)
 
 
@@ -73,6 +77,32 @@ def multi_edge_field(spacing_m, height_m, wavelength_m: float):
         for a in range(0, len(idx), PATH_BATCH):
             i = idx[a : a + PATH_BATCH]
             out[i] = _chain(r[i], h[i], wavelength_m, nodes)
+    return out
+
+
+def guarded_multi_edge_field(spacing_m, height_m, wavelength_m: float):
+    """:func:`multi_edge_field` where the chain holds, the most obstructive edge alone where it
+    fails.
+
+    The chain's neighbour kernels grow like ``exp(k dh^2 / (4 r))``: an edge metres above the
+    line a few millimetres from its neighbour (a transmitter right beside a rack, whose tops
+    the taut string then holds at almost no horizontal distance) overflows it, and such paths
+    are far outside the paraxial approximation anyway. Where the result is not finite or its
+    magnitude exceeds :data:`FIELD_MAX` (screens only block), the path gets the exact single
+    edge field ``F(nu)`` (ITU-R P.526-15 section 4.1) of its largest ``nu``: deep in shadow,
+    as such a path is, that is tiny. Same parameters and result as :func:`multi_edge_field`.
+    """
+    r = np.atleast_2d(np.asarray(spacing_m, dtype=np.float64))
+    h = np.atleast_2d(np.asarray(height_m, dtype=np.float64))
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = multi_edge_field(r, h, wavelength_m)
+    failed = ~np.isfinite(out) | (np.abs(out) > FIELD_MAX)
+    if failed.any():
+        rf = r[failed]
+        d1 = np.cumsum(rf, axis=1)[:, :-1]  # each edge's distances to the two ends
+        d2 = rf.sum(axis=1, keepdims=True) - d1
+        nu = h[failed] * np.sqrt(2.0 * (d1 + d2) / (wavelength_m * d1 * d2))  # P.526 eq. (26)
+        out[failed] = single_edge_field(nu.max(axis=1))
     return out
 
 

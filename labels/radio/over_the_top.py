@@ -4,8 +4,8 @@ The profile (:mod:`labels.radio.profile`) from the transmitter to a receiver is 
 taut string, the upper convex hull from transmitter to receiver: each vertex is a knife edge,
 and a flat top on the string gives both its front and back edge (at grazing each counts). The field over
 them is the exact Fresnel-Kirchhoff multiple knife-edge integral
-(:func:`labels.radio.knife_edges.multi_edge_field`) in the frame of the transmitter-receiver
-chord, so one obstacle gives ITU-R P.526's ``J(nu)`` and several in a row their joint loss
+(:func:`labels.radio.knife_edges.guarded_multi_edge_field`: the most obstructive edge alone on
+the rare paths outside the chain's reach) in the frame of the transmitter-receiver chord, so one obstacle gives ITU-R P.526's ``J(nu)`` and several in a row their joint loss
 (not Bullington's single equivalent edge). Above :data:`MAX_EDGES` edges the ones bending the
 string least are dropped. A profile with no vertex above the chord has no over-the-top path.
 Paths whose main edge alone cannot bring :data:`SIGNIFICANCE` of a receiver's other power are
@@ -20,7 +20,7 @@ import numpy as np
 from labels.electromagnetics import free_space_path_gain, wavelength_m
 
 from .common import tx_gain, unit
-from .knife_edges import multi_edge_field, single_edge_field
+from .knife_edges import guarded_multi_edge_field, single_edge_field
 from .profile import sample_profiles
 from .sampling import JIT_OPTIONS
 
@@ -163,7 +163,7 @@ def over_the_top_gain(heights, pgrid, tx, rx_points, rx_idx, other_gain, frequen
             u = along[group, :n]
             spacing = np.diff(np.concatenate([np.zeros((len(group), 1)), u,
                                               total[group, None]], axis=1), axis=1)  # fmt: skip
-            field = multi_edge_field(np.maximum(spacing, 1e-3), across[group, :n], lam)
+            field = guarded_multi_edge_field(np.maximum(spacing, 1e-3), across[group, :n], lam)
             out[sel[group]] = free[group] * np.abs(field) ** 2
             if channel is not None:
                 r = sel[group]

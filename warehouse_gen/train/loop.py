@@ -284,6 +284,13 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
     ds = task_dataset(
         directory, config["task"], split, config.get("window", 4), config.get("label"), limit
     )
+    ctx = input_context(ds)
+    have, want = list(ctx.names) if ctx else [], list(config.get("draw_channels", []))
+    if have != want:  # the same label-set name, placed otherwise: the inputs would not match
+        raise ValueError(
+            f"{directory}: label set {ds.label!r} gives the input channels "
+            f"{', '.join(have) or 'none'}; the model was trained with {', '.join(want) or 'none'}"
+        )
     return _score(model, ds, config["in_channels"], config["task"])
 
 
