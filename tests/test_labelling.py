@@ -253,7 +253,9 @@ def test_radio_sets_write_channel_maps_with_units_and_verify_checks_them(dataset
         f["rss_dbm"][cell] = np.nan
     result = run("verify", dataset)
     assert_handled(result, 1)
-    assert f"{path.relative_to(dataset)}: rss_dbm is not finite in 1 valid cell(s)" in result.output
+    assert (
+        f"{path.relative_to(dataset)}: rss_dbm is NaN or +inf in 1 valid cell(s)" in result.output
+    )
     with h5py.File(path, "r+") as f:  # a channel map lost: verify names it
         del f["delay_spread_s"]
     result = run("verify", dataset)

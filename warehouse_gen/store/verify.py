@@ -96,8 +96,8 @@ def check_label_shard(
 ) -> list[str]:
     """Schema problems of an open label shard of ``kind`` (a radio set with ``channel``
     maps also holds those), and valid cells whose value in one of the kind's own float maps
-    (:data:`~.schema.LABEL_FIELDS`; channel maps may be NaN where no path arrives) is not
-    finite."""
+    (:data:`~.schema.LABEL_FIELDS`; channel maps may be NaN where no path arrives) is NaN or
+    +inf."""
     problems = check_attrs(f, where)
     if kind not in LABEL_FIELDS:
         return problems + [f"{where}: unknown label kind {kind!r}"]
@@ -105,14 +105,16 @@ def check_label_shard(
     want = {name: (shape, dtype) for name, (dtype, _) in label_fields(kind, channel).items()}
     schema_problems = _dataset_problems(f, where, want)
     problems += schema_problems
-    if not schema_problems:  # every valid cell has a finite value in the kind's own maps
+    if not schema_problems:  # no NaN or +inf in a valid cell of the kind's own maps (-inf dB:
+        # no path under the mechanisms switched on, docs/dataset-card.md)
         valid = f["valid"][...].astype(bool)
         for name, (dtype, _) in LABEL_FIELDS[kind].items():
-            bad = (
-                int((valid & ~np.isfinite(f[name][...])).sum()) if dtype.startswith("float") else 0
-            )
+            if not dtype.startswith("float"):
+                continue
+            x = f[name][...]
+            bad = int((valid & (np.isnan(x) | (x == np.inf))).sum())
             if bad:
-                problems.append(f"{where}: {name} is not finite in {bad} valid cell(s)")
+                problems.append(f"{where}: {name} is NaN or +inf in {bad} valid cell(s)")
     if "sample_index" not in f:
         problems.append(f"{where}: dataset 'sample_index' is missing")
     elif scene_index is not None and not np.array_equal(f["sample_index"][...], scene_index):
