@@ -295,7 +295,7 @@ def test_trainer_inputs_end_with_the_draw_channels(labelled):
     model, config = train("cnn", out, "heat", epochs=1, batch_size=2, window=1, label="heat")
     assert config["in_channels"] == 2 and config["draw_channels"] == ["heat_sources"]
     assert np.isfinite(evaluate(model, config, out, "train")["global"]["psnr_db"])
-    with pytest.raises(ValueError, match="trained with none"):  # inputs the model never saw
+    with pytest.raises(ValueError, match="trained with depth only"):  # inputs the model never saw
         evaluate(model, {**config, "draw_channels": []}, out, "train")
 
 
@@ -313,3 +313,53 @@ def test_free_space_prior_uses_each_scenes_transmitter(labelled):
         iy, ix = np.unravel_index(np.argmax(fj), fj.shape)
         assert np.hypot(x[iy, ix] - t[0], y[iy, ix] - t[1]) <= NEAR_M
     assert score_priors(out, "radio", "tx")["free_space"] is not None
+
+
+def test_info_preview_and_plots_show_the_places_drawn_per_scene(labelled, tmp_path):
+    """whgen info names the per-scene placements (no coordinates to print), the pictures mark
+    each sample's own transmitter, lamps and sources, and the path-loss panel measures to the
+    sample's own transmitter."""
+    from click.testing import CliRunner
+
+    from tests.conftest import assert_handled
+    from warehouse_gen.cli import main
+    from warehouse_gen.report.pictures import _Dataset
+
+    _, out = labelled
+    r = CliRunner().invoke(main, ["info", str(out)])
+    assert_handled(r, 0)
+    for text in ("tx drawn per scene (draws/tx_m)", "lights drawn per scene (draws/lamps_m)",
+                 "sources drawn per scene (draws/heat_sources_m)"):  # fmt: skip
+        assert text in r.output, r.output
+    pics, ds = _Dataset(out), WhgenDataset(out, "train", "depth")
+    for i in range(len(ds)):
+        item, g = ds[i], int(ds.sample_indices[i])
+        np.testing.assert_array_equal(pics.places_m("tx", g), [item["tx_m"]])
+        lamps = item["lamps_m"][np.isfinite(item["lamps_m"]).all(axis=1)]
+        np.testing.assert_array_equal(pics.places_m("light", g), lamps)
+        src = item["heat_sources_m"][np.isfinite(item["heat_sources_m"]).all(axis=1)]
+        np.testing.assert_array_equal(pics.places_m("heat", g)[:, :2], src)
+    pytest.importorskip("matplotlib")
+    assert_handled(CliRunner().invoke(main, ["preview", str(out), "--out", str(tmp_path / "p.png")]), 0)  # fmt: skip
+    assert_handled(CliRunner().invoke(main, ["info", str(out), "--plots", str(tmp_path / "s.png")]), 0)  # fmt: skip
+
+
+def test_fine_tuning_and_evaluation_refuse_inputs_the_model_never_saw(labelled):
+    """A stage-2 model fine-tuned on a set with other draw channels, a stage-1 model without a
+    channel to spare, and draw channels scaled otherwise (another room) are refused."""
+    pytest.importorskip("torch")
+    from warehouse_gen.train.loop import evaluate, train
+
+    _, out = labelled
+    model, config = train("cnn", out, "heat", epochs=1, batch_size=2, window=1, label="heat")
+    assert config["draw_scales"]["power_max_w_per_m"] == DRAWS["heat_sources"]["power_w_per_m"][1]
+    with pytest.raises(ValueError, match="--init: the checkpoint was trained with the input channels heat_sources; label set 'light' gives lamp_distance"):  # fmt: skip
+        train("cnn", out, "light", epochs=1, batch_size=2, init=(model, config), label="light")
+    stage1 = {**config, "task": "stage1", "in_channels": 1, "draw_channels": []}
+    with pytest.raises(ValueError, match="takes 1 input channels.*--window 2"):
+        train("cnn", out, "heat", epochs=1, batch_size=2, init=(model, stage1), label="heat")
+    other_room = {**config, "draw_scales": {**config["draw_scales"], "diagonal_m": 70.7}}
+    with pytest.raises(ValueError, match="diagonal_m=28.91.*trained with diagonal_m=70.7"):
+        evaluate(model, other_room, out, "train")
+    with pytest.raises(ValueError, match="--init: the draw channels are scaled by diagonal_m"):
+        train("cnn", out, "heat", epochs=1, batch_size=2, init=(model, other_room), label="heat")

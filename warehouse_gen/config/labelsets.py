@@ -237,15 +237,18 @@ class LightLabelConfig(LabelSet):
         return {"lux_min": 0.0, "lux_max": self.lux_max}
 
     def settings(self, room_size_m) -> dict:
+        """The manifest entry: ``lights`` those every scene shares (none when placed per
+        scene: then ``scene_lights``, the settings of the drawn ones, position per scene)."""
         drawn = self.lights == "scene"
-        shared = self.library_fields(Light, exclude=("position_m",))
-        lights = ([{"position_m": "draws/lamps_m", **shared}] if drawn else
-                  [dataclasses.asdict(light) for light in self.placed_lights(room_size_m)])  # fmt: skip
-        return {
+        out = {
             "label_config": self.to_dict(),
-            "lights": lights,
+            "lights": [] if drawn else [dataclasses.asdict(x) for x in self.placed_lights(room_size_m)],
             "illumination_config": dataclasses.asdict(self.illumination_config()),
-        }
+        }  # fmt: skip
+        if drawn:
+            shared = self.library_fields(Light, exclude=("position_m",))
+            out["scene_lights"] = {"position_m": "draws/lamps_m", **shared}
+        return out
 
     def check(self, scene, room_size_m, draws=None) -> None:
         check_lights(scene, self.placed_lights(room_size_m, draws))
@@ -312,20 +315,18 @@ class HeatLabelConfig(LabelSet):
         }
 
     def settings(self, room_size_m) -> dict:
-        return {
+        """The manifest entry: ``sources`` those every scene shares (none when placed per
+        scene: then ``scene_sources`` names the drawn positions and powers)."""
+        drawn = bool(self.uses_draws())
+        out = {
             "label_config": self.to_dict(),
-            "sources": (
-                [
-                    {
-                        "position_m": "draws/heat_sources_m",
-                        "power_w_per_m": "draws/heat_power_w_per_m",
-                    }
-                ]
-                if self.uses_draws()
-                else [dataclasses.asdict(s) for s in self.placed_sources(room_size_m)]
-            ),  # fmt: skip
+            "sources": [] if drawn else [dataclasses.asdict(x) for x in self.placed_sources(room_size_m)],
             "thermal_config": dataclasses.asdict(self.thermal_config()),
-        }
+        }  # fmt: skip
+        if drawn:
+            out["scene_sources"] = {"position_m": "draws/heat_sources_m",
+                                    "power_w_per_m": "draws/heat_power_w_per_m"}  # fmt: skip
+        return out
 
     def compute(self, scene, grid, room_size_m, rng, threads: int = 1, draws=None) -> dict:
         sources = self.placed_sources(room_size_m, draws)

@@ -25,6 +25,7 @@ from warehouse_gen.store import (
     check_shard,
     ensure_parent,
     entry_has_channel,
+    entry_placements,
     locate_sample,
     read_manifest,
     read_rows,
@@ -130,10 +131,22 @@ class _Dataset:
     def has_channel(self, name) -> bool:
         return entry_has_channel(self.labels[name])
 
-    def markers(self, name):
-        entry = self.labels[name]
-        pts = {"radio": "transmitters", "light": "lights", "heat": "sources"}[entry["kind"]]
-        return [tuple(p["position_m"][:2]) for p in entry.get(pts, [])]
+    def places_m(self, name, index) -> np.ndarray:
+        """(k, 3) float64: where label set ``name`` puts its transmitters, lights or sources
+        in sample ``index`` [m]: those every scene shares, then the scene's drawn ones (heat
+        sources on the floor, z = 0)."""
+        fixed, drawn = entry_placements(self.labels[name])
+        pts = [list(p) for p in fixed]
+        if drawn:
+            rec, local = self._locate(index)
+            (row,) = self._read(rec["file"], [drawn], local)
+            row = np.atleast_2d(np.asarray(row, np.float64))
+            pts += [list(r) for r in row if np.isfinite(r).all()]  # less the NaN padding rows
+        return np.array([p + [0.0] * (3 - len(p)) for p in pts], np.float64).reshape(-1, 3)
+
+    def markers(self, name, index):
+        """(x, y) of every place of :meth:`places_m`."""
+        return [tuple(p[:2]) for p in self.places_m(name, index)]
 
 
 def check_picture_path(out, overwrite: bool) -> Path:
@@ -164,9 +177,9 @@ def _map(fig, ax, data, ds: _Dataset, title, unit, cmap, vmin=None, vmax=None, b
     return im
 
 
-def _decorate(ax, ds: _Dataset, name=None):
+def _decorate(ax, ds: _Dataset, name=None, index=0):
     """Outline the evaluation areas (black on the light depth maps, white on label maps) and
-    mark label set ``name``'s transmitters, lights or heat sources."""
+    mark label set ``name``'s transmitters, lights or heat sources in sample ``index``."""
     from matplotlib.patches import Rectangle  # noqa: TID251
 
     color = "black" if name is None else "white"
@@ -182,7 +195,7 @@ def _decorate(ax, ds: _Dataset, name=None):
             "heat": ("^", "cyan", 45),
         }
         marker, color, size = style[kind]
-        pts = ds.markers(name)
+        pts = ds.markers(name, index)
         if pts:
             x, y = zip(*pts)
             ax.scatter(x, y, marker=marker, c=color, s=size, edgecolors="black", linewidths=0.6,
@@ -214,14 +227,14 @@ def preview_sample(directory, index: int, out, *, overwrite: bool = False) -> Pa
         field, unit, cmap = SHOWN[kind]
         data = ds.label(name, index)[field]
         _map(fig, ax, data, ds, f"{name} ({kind}): {field}", unit, cmap)
-        _decorate(ax, ds, name)
+        _decorate(ax, ds, name, index)
     for row, name in zip(axes[1:], channel):
         maps = ds.label(name, index, [f for f, *_ in CHANNEL_SHOWN])
         for ax, (field, factor, unit, cmap) in zip(row, CHANNEL_SHOWN):
             ax.set_axis_on()
             vmin, vmax = CHANNEL_RANGE.get(field, (None, None))
             _map(fig, ax, maps[field] * factor, ds, f"{name}: {field}", unit, cmap, vmin, vmax)
-            _decorate(ax, ds, name)
+            _decorate(ax, ds, name, index)
     fig.suptitle(ds.title(f"{ds.root.name}: sample {index} (grey: invalid cells, or no power)"),
                  fontsize=10)  # fmt: skip
     fig.savefig(ensure_parent(out))
@@ -258,7 +271,7 @@ def preview_sequence(
             unit = "height [m]" if shown is None else shown[1]
             cmap = "Blues" if shown is None else shown[2]
             im = _map(fig, axes[r, c], data, ds, title, unit, cmap, vmin, vmax, bar=False)
-            _decorate(axes[r, c], ds, None if shown is None else name)
+            _decorate(axes[r, c], ds, None if shown is None else name, i)
             if c:
                 axes[r, c].set_ylabel("")
         cb = fig.colorbar(im, ax=list(axes[r]), shrink=0.9)
@@ -308,12 +321,13 @@ def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
     xx, yy = np.meshgrid(xc, yc)
     for name in radio:
         entry = ds.labels[name]
-        tx = np.asarray(entry["transmitters"][0]["position_m"], dtype=np.float64)
         rx_h = float(entry["label_config"]["rx_height_m"])
         f_hz = float(entry["label_config"]["frequency_hz"])
-        dist = np.sqrt((xx - tx[0]) ** 2 + (yy - tx[1]) ** 2 + (rx_h - tx[2]) ** 2)
         d_all, pl_all = [], []
-        for i in idx:
+        for i in idx:  # distance to the sample's nearest transmitter (drawn ones per scene)
+            tx = ds.places_m(name, int(i))
+            dist = np.sqrt((xx[..., None] - tx[:, 0]) ** 2 + (yy[..., None] - tx[:, 1]) ** 2
+                           + (rx_h - tx[:, 2]) ** 2).min(axis=-1)  # fmt: skip
             pl = -ds.label(name, int(i), ["path_gain_db"])["path_gain_db"]
             ok = np.isfinite(pl)
             d_all.append(dist[ok])
@@ -324,7 +338,7 @@ def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
         line_d = np.linspace(max(0.5, d_all.min(initial=1.0)), d_all.max(initial=2.0), 100)
         ax.plot(line_d, -10 * np.log10(free_space_path_gain(line_d, f_hz)), "r-", lw=1.2,
                 label="free space (Friis)")  # fmt: skip
-        ax.set(title=f"{name}: path loss vs distance", xlabel="distance to tx [m]",
+        ax.set(title=f"{name}: path loss vs distance", xlabel="distance to the nearest tx [m]",
                ylabel="path loss [dB]")  # fmt: skip
         ax.legend(fontsize=7, loc="lower right")
         k += 1

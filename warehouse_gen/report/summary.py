@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from warehouse_gen.store import read_manifest
+from warehouse_gen.store import entry_placements, read_manifest
 from warehouse_gen.text import plural
 
 
@@ -41,6 +41,7 @@ def dataset_info(directory) -> dict:
                 "frequency_hz": entry.get("label_config", {}).get("frequency_hz"),
                 "lights_m": [t.get("position_m") for t in entry.get("lights", [])],
                 "sources_m": [t.get("position_m") for t in entry.get("sources", [])],
+                "drawn_per_scene": entry_placements(entry)[1],
             }
             for name, entry in sorted(m.get("labels", {}).items())
         },
@@ -79,7 +80,11 @@ def format_info(info: dict) -> str:
         where = {"radio": "transmitters_m", "light": "lights_m", "heat": "sources_m"}.get(
             entry["kind"]
         )
-        pts = "; ".join(",".join(f"{v:g}" for v in p) for p in entry.get(where) or [])
+        fixed = "; ".join(",".join(f"{v:g}" for v in p) for p in entry.get(where) or [])
+        places = [f"at {fixed} m"] if fixed else []
+        if entry.get("drawn_per_scene"):
+            places.append(f"drawn per scene ({entry['drawn_per_scene']})")
+        pts = " and ".join(places) or "-"
         extra = f", {entry['frequency_hz'] / 1e9:g} GHz" if entry.get("frequency_hz") else ""
         what = {"radio": "tx", "light": "lights", "heat": "sources"}.get(entry["kind"], "at")
         maps = plural(entry["samples"], "map")
@@ -88,7 +93,7 @@ def format_info(info: dict) -> str:
                 f"{entry['samples']} of {info['n_samples']} maps "
                 f"({plural(entry['stale_shards'], 'stale shard')}: run `whgen label {info['directory']}`)"
             )
-        lines.append(f"labels       {name}: {entry['kind']}, {maps}{extra}, {what} at {pts} m")
+        lines.append(f"labels       {name}: {entry['kind']}, {maps}{extra}, {what} {pts}")
     return "\n".join(lines)
 
 

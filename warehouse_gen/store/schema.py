@@ -160,6 +160,22 @@ def label_fields(kind: str, channel: bool = False) -> dict[str, tuple[str, str]]
     return fields
 
 
+#: Where a manifest label-set entry keeps its kind's placements: kind -> (the list of those every
+#: scene shares, each with ``position_m``; the key of the one each scene draws, whose
+#: ``position_m`` names its ``draws/`` dataset, present only for sets placed per scene).
+PLACEMENTS = {"radio": ("transmitters", "scene_transmitter"), "light": ("lights", "scene_lights"),
+              "heat": ("sources", "scene_sources")}  # fmt: skip
+
+
+def entry_placements(entry: dict) -> tuple[list, str | None]:
+    """``(fixed, drawn)`` of a manifest label-set entry: the positions [m] every scene shares
+    (a list of 2- or 3-lists), and the ``draws/`` dataset of the per-scene one (None: none)."""
+    fixed_key, scene_key = PLACEMENTS.get(entry.get("kind"), ("", ""))
+    fixed = [list(p["position_m"]) for p in entry.get(fixed_key, [])]
+    scene = entry.get(scene_key)
+    return fixed, (scene["position_m"] if scene else None)
+
+
 def entry_has_channel(entry: dict) -> bool:
     """A manifest label-set entry whose shards hold the channel maps (radio, ``channel``
     true; sets labelled before channel maps existed have no such key and hold none)."""

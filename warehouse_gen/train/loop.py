@@ -131,6 +131,7 @@ def train(
     if resume is not None:
         model, base, state = resume
         _check_resume(base, model_name, task, ds.label, batch_size, lr, seed)
+        _check_channels(base, ctx, "--resume", ds.label)
         in_channels, start = base["in_channels"], int(state["epoch"])
         if start >= epochs:
             raise ValueError(
@@ -141,6 +142,7 @@ def train(
         model, base = init
         if base["model"] != model_name:
             raise ValueError(f"--init is a {base['model']} checkpoint, not {model_name}")
+        _check_channels(base, ctx, "--init", ds.label)
         in_channels = base["in_channels"]
         # a copy: the caller's model stays the pre-trained one (reproduce.py starts several
         # fine-tunings from one stage-1 model; training it in place let each start from the last)
@@ -165,6 +167,7 @@ def train(
         "task": task,
         "in_channels": in_channels,
         "draw_channels": list(ctx.names) if ctx is not None else [],
+        "draw_scales": draw_scales(ctx),
         "size": size,
         "width": width,
         "window": window,
@@ -229,6 +232,49 @@ def train(
     return model.cpu(), config
 
 
+def draw_scales(ctx) -> dict:
+    """What the draw channels of ``ctx`` are scaled by (:mod:`.channels`): the room's diagonal
+    [m] and the heat sources' upper power bound [W/m]; stored with a model, whose inputs mean
+    other distances and powers under other scales."""
+    if ctx is None:
+        return {}
+    return {"diagonal_m": float(ctx.diagonal_m), "power_max_w_per_m": float(ctx.power_max_w_per_m)}
+
+
+def _check_scales(base, ctx, where: str) -> None:
+    """Refuse (ValueError) draw channels scaled otherwise than checkpoint ``base``'s were."""
+    trained, have = base.get("draw_scales") or {}, draw_scales(ctx)
+    for key in sorted(set(trained) & set(have)):
+        if not np.isclose(trained[key], have[key], rtol=1e-9):
+            raise ValueError(
+                f"{where}: the draw channels are scaled by {key}={have[key]:g}; the model was "
+                f"trained with {key}={trained[key]:g} (another room or power range)"
+            )
+
+
+def _check_channels(base, ctx, flag: str, label) -> None:
+    """Refuse (ValueError) a checkpoint ``base`` whose inputs do not fit label set ``label``'s
+    draw channels: a stage-2 model (resumed, or fine-tuned further) must have been trained
+    with the same ones, and any model needs a channel for depth besides them (a stage-1
+    model gives its newest frames' channels to the draws, docs/training.md)."""
+    names = list(ctx.names) if ctx is not None else []
+    trained = list(base.get("draw_channels", []))
+    if (flag == "--resume" or base.get("task") != "stage1") and trained != names:
+        raise ValueError(
+            f"{flag}: the checkpoint was trained with the input channels "
+            f"{', '.join(trained) or 'depth only'}; label set {label!r} "
+            f"gives {', '.join(names) or 'depth only'}"
+        )
+    if base.get("task") != "stage1":
+        _check_scales(base, ctx, flag)
+    if len(names) >= int(base["in_channels"]):
+        raise ValueError(
+            f"{flag}: the checkpoint's model takes {base['in_channels']} input channels; label "
+            f"set {label!r} needs one for depth and {len(names)} for {', '.join(names)} "
+            f"(pre-train with --window {len(names) + 1} or more)"
+        )
+
+
 def _check_resume(base, model_name, task, label, batch_size, lr, seed):
     """Refuse to resume a checkpoint into a different run (ValueError naming the key)."""
     want = {"model": model_name, "task": task, "label": label, "batch_size": batch_size,
@@ -289,8 +335,10 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
     if have != want:  # the same label-set name, placed otherwise: the inputs would not match
         raise ValueError(
             f"{directory}: label set {ds.label!r} gives the input channels "
-            f"{', '.join(have) or 'none'}; the model was trained with {', '.join(want) or 'none'}"
+            f"{', '.join(have) or 'depth only'}; the model was trained with "
+            f"{', '.join(want) or 'depth only'}"
         )
+    _check_scales(config, ctx, str(directory))
     return _score(model, ds, config["in_channels"], config["task"])
 
 
