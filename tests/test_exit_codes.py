@@ -124,6 +124,8 @@ CASES = [
     (["label", "MISSING"], "bad input", "nothing-here: no such directory"),
     (["label", "EMPTY"], "bad input", "not a whgen dataset"),
     (["label", "DS", "--name", "radio", "sbr_rays=7"], "refused", "--overwrite"),
+    (["label", "DS", "--labels", "light", "--name", "lamps", "lights=scene"], "bad input",
+     "hold no draws/lamps_m"),
     (["label", "BROKEN", "--labels", "light"], "damaged", "BROKEN_TRAIN"),
     (["verify", "MISSING"], "bad input", "no such directory"),
     (["verify", "BROKEN"], "damaged", "problem: TRAIN_SHARD: sha256 differs"),

@@ -192,6 +192,40 @@ def test_draws_round_trip_through_the_store_loader_and_verify(labelled):
                 assert np.array_equal(batch[name][k], row, equal_nan=True)
 
 
+def test_draws_follow_their_sequence_across_frames_and_shards(tmp_path):
+    """Sequences of 4 frames in shards of 3 samples (sequences cross shard boundaries): every
+    frame holds its sequence's draw, items and (reversed, cross-shard) batches agree, an
+    empty batch keeps the rows' shapes, and units_json lists exactly the stored draws."""
+    import json
+
+    import h5py
+
+    seq = {"scenes": 2, "frames": 4, "test_fraction": 0.5}
+    cfg = tiny_config(draws={"tx": DRAWS["tx"], "lamps": DRAWS["lamps"]}, sequences=seq,
+                      storage={"samples_per_shard": 3})  # fmt: skip
+    out = tmp_path / "ds"
+    generate_dataset(cfg, out)
+    frames = cfg.sequences.frames
+    for split in ("train", "test"):
+        ds = WhgenDataset(out, split, "depth")
+        assert ds.draws == ("tx_m", "lamps_m")
+        order = list(range(len(ds)))[::-1]
+        batch = ds.get_batch(order)
+        for k, i in enumerate(order):
+            g = int(ds.sample_indices[i])
+            base, variant = divmod(g // frames, cfg.sequences_per_scene)
+            want = draw_rows(cfg, scene_draws(cfg, sequence_spec(cfg, base, variant),
+                                              base, variant))  # fmt: skip
+            for name, row in want.items():
+                assert np.array_equal(ds[i][name], row, equal_nan=True), (split, g, name)
+                assert np.array_equal(batch[name][k], row, equal_nan=True), (split, g, name)
+        empty = ds.get_batch([])
+        assert empty["tx_m"].shape == (0, 3) and empty["lamps_m"].shape == (0, 3, 3)
+    with h5py.File(next(out.glob("*.h5")), "r") as f:
+        units = json.loads(f.attrs["units_json"])
+    assert {k for k in units if k.startswith("draws/")} == {"draws/tx_m", "draws/lamps_m"}
+
+
 def test_verify_reports_missing_draws(labelled, tmp_path):
     import shutil
 

@@ -107,8 +107,11 @@ class BatchReads:
                 cols[s] = np.empty(ds.shape, ds.dtype)
                 self._guard(rec, name, ds.read_direct, cols[s])
             rows.append(cols[s][samples[j] - rec["first_sample"]])
-        if not rows:
-            return np.zeros((0,), np.float64)
+        if not rows:  # an empty batch: the row shape of the dataset's draws section
+            from .store import draw_fields
+
+            tail = draw_fields((self.manifest.get("config") or {}).get(DRAWS_GROUP))[name][1]
+            return np.zeros((0,) + tail, np.float64)
         return np.stack(rows).astype(np.float64)
 
     def get_batch(self, indices) -> dict:

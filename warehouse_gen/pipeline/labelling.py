@@ -16,7 +16,7 @@ import numpy as np
 
 from warehouse_gen import __version__
 from warehouse_gen.config import StorageConfig, from_dict
-from warehouse_gen.errors import DatasetExistsError, WhgenError
+from warehouse_gen.errors import BadInputError, DatasetExistsError, WhgenError
 from warehouse_gen.labelscene import label_scene
 from warehouse_gen.seeding import label_rng
 from warehouse_gen.store import (
@@ -54,8 +54,8 @@ def preflight(directory: Path, manifest: dict, cfg) -> None:
     scene = read_scenes(first, [0])[0]
     draws = read_draws(first)
     missing = [name for name in cfg.uses_draws() if name not in draws]
-    if missing:
-        raise WhgenError(
+    if missing:  # asked for what this dataset cannot give: bad input (exit code 2)
+        raise BadInputError(
             f"{directory}: a {cfg.kind} label set placed per scene needs draws, but the scene "
             f"shards hold no draws/{missing[0]} (generate the dataset with the draws section on: "
             "docs/scene-model.md)"

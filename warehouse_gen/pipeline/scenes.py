@@ -20,7 +20,6 @@ from warehouse_gen.generation import area_rects_m, sequence_spec
 from warehouse_gen.generation.draws import draw_rows, scene_draws
 from warehouse_gen.seeding import sample_seed
 from warehouse_gen.store import (
-    DRAW_UNITS,
     JOURNAL,
     MANIFEST,
     SCENE_UNITS,
@@ -31,6 +30,7 @@ from warehouse_gen.store import (
     claim_output,
     config_digest,
     draw_fields,
+    draw_units,
     file_matches,
     previous_manifest,
     sha256_file,
@@ -60,7 +60,7 @@ def dataset_attrs(config: DatasetConfig, preset: str | None) -> dict:
             k: v.tolist()
             for k, v in area_rects_m(config.areas, room.size_x_m, room.size_y_m).items()
         },
-        "units_json": SCENE_UNITS | (DRAW_UNITS if config.draws.enabled else {}),
+        "units_json": SCENE_UNITS | draw_units(config.draws),
     }
 
 

@@ -118,8 +118,14 @@ def draw_fields(draws) -> dict[str, tuple[str, tuple[int, ...]]]:
 DEPTH_UNITS = "height above floor / room height, dimensionless in [0, 1]"
 #: ``units_json`` of a generated dataset's scene shards, and of an imported one's.
 SCENE_UNITS = {"depth": DEPTH_UNITS, "time_s": "s", "geometry/boxes": "m"}
-#: ... and, with draws, these too (``draws/<name>``).
-DRAW_UNITS = {f"{DRAWS_GROUP}/{name}": unit for name, (_, unit, _) in DRAW_FIELDS.items()}
+
+
+def draw_units(draws) -> dict[str, str]:
+    """``units_json`` entries of the draws a ``draws`` section stores (``draws/<name>`` ->
+    unit; :func:`draw_fields`), added to :data:`SCENE_UNITS`."""
+    return {f"{DRAWS_GROUP}/{name}": DRAW_FIELDS[name][1] for name in draw_fields(draws)}
+
+
 IMPORT_UNITS = {"depth": DEPTH_UNITS, "geometry/surface/vertices": "m"}
 
 #: The maps of a label shard of each kind ((N, ny, nx) each, in this order): name -> (dtype,

@@ -1,4 +1,4 @@
-"""Input channels from the per-scene draws (numpy only: the trainer and the priors use them).
+"""Input channels from the per-scene draws (no torch: the trainer and the priors use them).
 
 A label set that places its transmitter, lamps or heat sources per scene (``tx: [scene]``,
 ``lights: scene``, ``sources: scene``) makes a map a function of the scene *and* of where
@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from warehouse_gen.store import entry_placements
+
 #: The channel each kind of per-scene placement gives (label kind -> channel name).
 CHANNELS = {"radio": "tx_distance", "light": "lamp_distance", "heat": "heat_sources"}
 #: Decay length of the ``heat_sources`` channel [m].
@@ -29,11 +31,8 @@ HEAT_LENGTH_M = 5.0
 def label_channels(entry: dict) -> tuple[str, ...]:
     """The extra input channels of a label set (its manifest ``entry``): one where it places
     its transmitter, lamps or heat sources per scene, else none."""
-    cfg = entry.get("label_config", {})
-    kind = entry.get("kind")
-    drawn = {"radio": "scene" in cfg.get("tx", ()), "light": cfg.get("lights") == "scene",
-             "heat": cfg.get("sources") == "scene"}  # fmt: skip
-    return (CHANNELS[kind],) if drawn.get(kind) else ()
+    drawn = entry_placements(entry)[1]
+    return (CHANNELS[entry["kind"]],) if drawn else ()
 
 
 @dataclass(frozen=True)
