@@ -11,11 +11,12 @@ from tests.conftest import shard_arrays, tiny_config
 from warehouse_gen.config import resolve_preset
 from warehouse_gen.errors import ConfigError
 from warehouse_gen.generation import sequence_spec
-from warehouse_gen.generation.draws import BLOCKING_KINDS, draw_rows, scene_draws
+from warehouse_gen.generation.draws import draw_rows, scene_draws
 from warehouse_gen.loader import WhgenDataset
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
+from warehouse_gen.scene import KINDS
 from warehouse_gen.store import config_digest, read_draws, read_manifest, verify_dataset
-from warehouse_gen.train.channels import channel_context, scene_channels
+from warehouse_gen.train.channels import HEAT_LENGTH_M, channel_context, scene_channels
 
 #: A drawn point's floor distance to a rack or pallet may fall short of the clearance by this
 #: much (float32 box corners) [m].
@@ -24,6 +25,9 @@ FREE_TOL_M = 1e-4
 #: to the scene's transmitter, one of its lamps, one of its sources [m] (32 px over 20 m:
 #: 0.625 m cells; two cells and a half).
 NEAR_M = 1.6
+#: What a drawn point must keep clear of on the floor, spelled out here (not the module's own
+#: list, so a kind it forgets fails the test).
+SOLID_FLOOR_KINDS = tuple(KINDS[k] for k in ("rack_upright", "rack_beam", "goods"))
 #: Channel values against the closed-form distance (float32 maps).
 CHANNEL_TOL = 1e-5
 
@@ -60,7 +64,7 @@ def _all_draws(cfg):
 
 def _floor_gap_m(xy, scene) -> float:
     """Chebyshev floor distance [m] from ``xy`` to the nearest rack or pallet footprint."""
-    boxes = scene.boxes[np.isin(scene.kind, BLOCKING_KINDS)].astype(np.float64)
+    boxes = scene.boxes[np.isin(scene.kind, SOLID_FLOOR_KINDS)].astype(np.float64)
     lo, hi = boxes[:, 0, :2], boxes[:, 1, :2]
     gap = np.maximum(np.maximum(lo - xy, xy - hi), 0.0).max(axis=1)
     return float(gap.min())
@@ -75,7 +79,7 @@ def test_draws_are_deterministic_free_and_in_range():
         for name in ("tx_m", "lamps_m", "heat_sources_m", "heat_power_w_per_m"):
             assert np.array_equal(getattr(dr, name), getattr(again[key][1], name)), (key, name)
         scene = spec.scene_at(spec.time_s(0))
-        assert np.isin(scene.kind, BLOCKING_KINDS).any()
+        assert np.isin(scene.kind, SOLID_FLOOR_KINDS).any()
         points = np.vstack([dr.tx_m[None, :2], dr.lamps_m[:, :2], dr.heat_sources_m])
         for p in points:
             assert d.clearance_m <= p[0] <= sx - d.clearance_m
@@ -304,10 +308,12 @@ def test_input_channels_have_the_right_shape_and_values(labelled):
     assert np.allclose(scene_channels(channel_context(m, "light"), item)[0], d / diag,
                        atol=CHANNEL_TOL)  # fmt: skip
     heat = scene_channels(channel_context(m, "heat"), item)[0]
-    src = item["heat_sources_m"][np.isfinite(item["heat_sources_m"]).all(axis=1)]
-    iy, ix = np.unravel_index(np.argmax(heat), heat.shape)
-    assert np.min(np.hypot(src[:, 0] - x[iy, ix], src[:, 1] - y[iy, ix])) <= NEAR_M
-    assert channel_context(m, "tx") is not None and "tx_m" in item
+    keep = np.isfinite(item["heat_sources_m"]).all(axis=1)
+    src, power = item["heat_sources_m"][keep], item["heat_power_w_per_m"][keep]
+    p_max = DRAWS["heat_sources"]["power_w_per_m"][1]
+    field = sum(w / p_max * np.exp(-np.hypot(x - s[0], y - s[1]) / HEAT_LENGTH_M)
+                for s, w in zip(src, power))  # fmt: skip
+    assert np.allclose(heat, np.clip(field, 0, 1), atol=CHANNEL_TOL)  # power-weighted
 
 
 def test_trainer_inputs_end_with_the_draw_channels(labelled):
