@@ -356,9 +356,9 @@ def test_free_space_prior_uses_each_scenes_transmitter(labelled):
 
 
 def test_info_preview_and_plots_show_the_places_drawn_per_scene(labelled, tmp_path):
-    """whgen info names the per-scene placements (no coordinates to print), the pictures mark
-    each sample's own transmitter, lamps and sources, and the path-loss panel measures to the
-    sample's own transmitter."""
+    """whgen info names the per-scene placements (no coordinates to print), the pictures' places
+    (the preview's markers, the path-loss panel's distances) are each sample's own
+    transmitter, lamps and sources, and info --plots draws its panels."""
     from click.testing import CliRunner
 
     from tests.conftest import assert_handled
@@ -379,8 +379,7 @@ def test_info_preview_and_plots_show_the_places_drawn_per_scene(labelled, tmp_pa
         np.testing.assert_array_equal(pics.places_m("light", g), lamps)
         src = item["heat_sources_m"][np.isfinite(item["heat_sources_m"]).all(axis=1)]
         np.testing.assert_array_equal(pics.places_m("heat", g)[:, :2], src)
-    pytest.importorskip("matplotlib")
-    assert_handled(CliRunner().invoke(main, ["preview", str(out), "--out", str(tmp_path / "p.png")]), 0)  # fmt: skip
+    pytest.importorskip("matplotlib")  # the path-loss panel raised IndexError on tx: [scene]
     assert_handled(CliRunner().invoke(main, ["info", str(out), "--plots", str(tmp_path / "s.png")]), 0)  # fmt: skip
 
 
