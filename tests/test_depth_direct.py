@@ -85,6 +85,9 @@ def _depth_bytes(resolution):
     return render_depth(spec.scene_at(spec.time_s(3)), config.grid_spec()).tobytes()
 
 
+# slow tier, in one process: forked after other tests built Embree scenes on several TBB
+# threads (an xdist worker), the child can hang in oneTBB (docs/performance.md)
+@pytest.mark.slow
 def test_a_forked_child_renders_with_its_own_device():
     import multiprocessing
 

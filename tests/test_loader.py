@@ -90,6 +90,7 @@ def test_no_handle_in_init_and_pickling_drops_handles(dataset):
     np.testing.assert_array_equal(again[0]["target"], first["target"])
 
 
+@pytest.mark.slow  # worker processes, one set by spawn: their start is most of it
 def test_two_worker_dataloader_reads_real_shards(dataset):
     torch = pytest.importorskip("torch")
     from warehouse_gen.torchdata import TorchDataset, epoch_sampler

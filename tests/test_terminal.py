@@ -67,6 +67,7 @@ def dataset(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_scenes_and_label_bars_in_a_terminal(tmp_path, presets_file):
     out = tmp_path / "ds"
     rc, text = run_in_pty("scenes", "--preset", "tiny", "--presets", presets_file, "--out", out)
