@@ -114,6 +114,21 @@ class BatchReads:
             return np.zeros((0,) + tail, np.float64)
         return np.stack(rows).astype(np.float64)
 
+    def _batch_samples(self, indices) -> np.ndarray:
+        """(B,) int64 global samples of item ``indices`` (negative ones from the end)."""
+        idx = np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices)
+        idx = idx.astype(np.int64).ravel()
+        n = len(self)
+        if idx.size and ((idx < -n) | (idx >= n)).any():
+            raise IndexError(int(idx[(idx < -n) | (idx >= n)][0]))
+        return self._items[np.where(idx < 0, idx + n, idx)]
+
+    def get_draws(self, indices) -> dict:
+        """The per-scene draws of items ``indices`` alone (no map read): name of
+        :attr:`draws` -> ``(B, ...)`` float64, as :meth:`get_batch` holds them."""
+        sample = self._batch_samples(indices)
+        return {name: self._draw_rows(sample, name) for name in self.draws}
+
     def get_batch(self, indices) -> dict:
         """Items ``indices`` stacked: the keys of ``self[i]``, each with a leading batch axis.
 
@@ -131,12 +146,7 @@ class BatchReads:
             of :attr:`draws` ``(B, ...)`` float64; equal, item by item, to what ``self[i]``
             returns (tested).
         """
-        idx = np.asarray(list(indices) if not isinstance(indices, np.ndarray) else indices)
-        idx = idx.astype(np.int64).ravel()
-        n = len(self)
-        if idx.size and ((idx < -n) | (idx >= n)).any():
-            raise IndexError(int(idx[(idx < -n) | (idx >= n)][0]))
-        sample = self._items[np.where(idx < 0, idx + n, idx)]
+        sample = self._batch_samples(indices)
         out = {
             "sample_index": sample.copy(),
             "sequence_id": sample // self._frames,
@@ -158,8 +168,7 @@ class BatchReads:
             self._fill(frames, "depth", depth.reshape((b * k,) + shape))
         else:
             out["depth"] = self._fill(sample, "depth", np.empty((b,) + shape, self.dtype))
-        for name in self.draws:
-            out[name] = self._draw_rows(sample, name)
+        out.update({name: self._draw_rows(sample, name) for name in self.draws})
         if self.task == "stage2":
             target = self._label_maps(sample, self.target_field)
             out["target"] = np.nan_to_num(target).astype(self.dtype)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from warehouse_gen.seeding import DRAW_KINDS
+
 from .base import Config
 
 #: Most lamps or heat sources one scene may draw (the stored arrays are padded to the count's
@@ -109,4 +111,4 @@ class DrawsConfig(Config):
 
     def kinds(self) -> tuple[str, ...]:
         """The kinds drawn, in the order of :data:`warehouse_gen.seeding.DRAW_KINDS`."""
-        return tuple(k for k in ("tx", "lamps", "heat_sources") if getattr(self, k).enabled)
+        return tuple(k for k in DRAW_KINDS if getattr(self, k).enabled)

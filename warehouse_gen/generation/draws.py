@@ -45,17 +45,24 @@ class SceneDraws:
     heat_power_w_per_m: np.ndarray | None = None
 
 
-def free_space_mask(points_xy, scene, clearance_m: float) -> np.ndarray:
+def _footprints(scene, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(lo, hi)`` (k, 2) [m]: the floor footprints of the racks and pallets of ``scene``,
+    grown by ``clearance_m``."""
+    boxes = scene.boxes[np.isin(scene.kind, BLOCKING_KINDS)].astype(np.float64)
+    return boxes[:, 0, :2] - clearance_m, boxes[:, 1, :2] + clearance_m
+
+
+def free_space_mask(points_xy, scene, clearance_m: float, footprints=None) -> np.ndarray:
     """(n,) bool: which (x, y) points [m] are free: at least ``clearance_m`` from the walls and
     outside the floor footprint, grown by ``clearance_m``, of every rack and pallet of
-    ``scene`` (a :class:`~warehouse_gen.scene.Scene`)."""
+    ``scene`` (a :class:`~warehouse_gen.scene.Scene`; ``footprints``: its
+    :func:`_footprints`, when already computed)."""
     p = np.atleast_2d(np.asarray(points_xy, np.float64))
     sx, sy, _ = scene.room_size_m
     c = clearance_m
     ok = (p[:, 0] >= c) & (p[:, 0] <= sx - c) & (p[:, 1] >= c) & (p[:, 1] <= sy - c)
-    boxes = scene.boxes[np.isin(scene.kind, BLOCKING_KINDS)].astype(np.float64)
-    if len(boxes):
-        lo, hi = boxes[:, 0, :2] - c, boxes[:, 1, :2] + c
+    lo, hi = footprints if footprints is not None else _footprints(scene, c)
+    if len(lo):
         inside = ((p[:, None, :] > lo[None]) & (p[:, None, :] < hi[None])).all(axis=2)
         ok &= ~inside.any(axis=1)
     return ok
@@ -65,10 +72,11 @@ def _free_points(rng, n: int, scene, clearance_m: float, tries: int, where: str)
     """(n, 2) points drawn uniformly in free space, one at a time (rejection sampling)."""
     sx, sy, _ = scene.room_size_m
     out = np.empty((n, 2))
+    footprints = _footprints(scene, clearance_m)  # once, not per try
     for i in range(n):
         for _ in range(tries):
             p = rng.uniform((0.0, 0.0), (sx, sy))
-            if free_space_mask(p, scene, clearance_m)[0]:
+            if free_space_mask(p, scene, clearance_m, footprints)[0]:
                 out[i] = p
                 break
         else:

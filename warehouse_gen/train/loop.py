@@ -253,16 +253,16 @@ def _check_scales(base, ctx, where: str) -> None:
 
 
 def _check_channels(base, ctx, flag: str, label) -> None:
-    """Refuse (ValueError) a checkpoint ``base`` whose inputs do not fit label set ``label``'s
-    draw channels: a stage-2 model (resumed, or fine-tuned further) must have been trained
+    """Refuse (ValueError) a checkpoint ``base`` (resumed, fine-tuned or evaluated) whose
+    inputs do not fit label set ``label``'s draw channels: a stage-2 model must have been trained
     with the same ones, and any model needs a channel for depth besides them (a stage-1
     model gives its newest frames' channels to the draws, docs/training.md)."""
     names = list(ctx.names) if ctx is not None else []
     trained = list(base.get("draw_channels", []))
     if (flag == "--resume" or base.get("task") != "stage1") and trained != names:
+        had = f"the input channels {', '.join(trained)}" if trained else "depth only"
         raise ValueError(
-            f"{flag}: the checkpoint was trained with the input channels "
-            f"{', '.join(trained) or 'depth only'}; label set {label!r} "
+            f"{flag}: the checkpoint was trained with {had}; label set {label!r} "
             f"gives {', '.join(names) or 'depth only'}"
         )
     if base.get("task") != "stage1":
@@ -330,15 +330,8 @@ def evaluate(model, config: dict, directory, split: str = "test", limit=None) ->
     ds = task_dataset(
         directory, config["task"], split, config.get("window", 4), config.get("label"), limit
     )
-    ctx = input_context(ds)
-    have, want = list(ctx.names) if ctx else [], list(config.get("draw_channels", []))
-    if have != want:  # the same label-set name, placed otherwise: the inputs would not match
-        raise ValueError(
-            f"{directory}: label set {ds.label!r} gives the input channels "
-            f"{', '.join(have) or 'depth only'}; the model was trained with "
-            f"{', '.join(want) or 'depth only'}"
-        )
-    _check_scales(config, ctx, str(directory))
+    # the same label-set name, placed otherwise: the inputs would not match
+    _check_channels(config, input_context(ds), str(directory), ds.label)
     return _score(model, ds, config["in_channels"], config["task"])
 
 

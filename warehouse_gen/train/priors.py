@@ -117,7 +117,7 @@ def free_space_feature(entry: dict, grid: dict, tx_m=None) -> np.ndarray:
 def read_draw(ds: WhgenDataset, name: str, limit: int | None = None) -> np.ndarray:
     """(N, ...) float64: the per-scene draw ``name`` of the first ``limit`` items."""
     n = len(ds) if limit is None else min(int(limit), len(ds))
-    return np.asarray(ds.get_batch(range(n))[name], np.float64)  # one column read per shard
+    return ds.get_draws(range(n))[name]  # one column read per shard, no maps
 
 
 def fit_line(feature, targets, valid) -> tuple[float, float]:
