@@ -3,6 +3,7 @@
 This package knows triangles and rays only: nothing about warehouses or physics.
 """
 
+from .box_tops import boxes_height_below
 from .crossings import PARALLEL_COS, SELF_HIT_OFFSET_M, Crossings
 from .edges import Wedges, wedges
 from .embree import EmbreeCaster
@@ -55,6 +56,7 @@ __all__ = [
     "TriangleMesh",
     "VERTICAL_NZ",
     "Wedges",
+    "boxes_height_below",
     "check_rays",
     "down_rays",
     "edge_height_map",

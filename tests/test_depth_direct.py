@@ -1,5 +1,6 @@
-"""Tier 3: the depth path through Embree called directly (:mod:`raytrace.embree_direct`) against
-the embreex caster it replaces.
+"""Tier 3: the depth path through Embree called directly (:mod:`raytrace.embree_direct`: imported
+surfaces, and the reference that tests/test_box_tops.py checks the boxes' exact path against)
+against the embreex caster it replaced.
 
 Tolerance: none. Distances, triangle ids and depth maps must be equal bit for bit.
 """
@@ -13,7 +14,7 @@ from raytrace import EmbreeCaster, TriangleMesh, check_rays, embree_direct, heig
 from raytrace.heightmap import mesh_height_below
 from warehouse_gen.config import DatasetConfig, RenderConfig
 from warehouse_gen.generation import sequence_spec
-from warehouse_gen.geometry import RAY_START_ABOVE_M, depth_mesh, render_depth
+from warehouse_gen.geometry import RAY_START_ABOVE_M, depth_mesh, render_depth_mesh
 from warehouse_gen.seeding import sample_rng
 
 pytestmark = pytest.mark.skipif(not embree_direct.available(), reason="no libembree4 to call")
@@ -27,14 +28,15 @@ def embreex_depth(scene, grid):
 
 
 @pytest.mark.parametrize("resolution", [64, 128])
-def test_default_warehouse_depth_is_embreex_bit_for_bit(resolution):
+def test_default_warehouse_depth_mesh_is_embreex_bit_for_bit(resolution):
     config = DatasetConfig(render=RenderConfig(resolution=resolution))
     grid = config.grid_spec()
     for base in (0, 1):
         spec = sequence_spec(config, base)
         for frame in (0, 7, 19):
             scene = spec.scene_at(spec.time_s(frame), sample_rng(config.seed, 31 * base + frame))
-            new, old = render_depth(scene, grid), embreex_depth(scene, grid)
+            h = scene.room_size_m[2]
+            new, old = render_depth_mesh(depth_mesh(scene), grid, h), embreex_depth(scene, grid)
             assert new.dtype == old.dtype == np.float32
             assert new.tobytes() == old.tobytes(), (base, frame)
 
@@ -82,7 +84,10 @@ def test_empty_mesh_and_fallback_give_the_same_heights(monkeypatch):
 def _depth_bytes(resolution):
     config = DatasetConfig(render=RenderConfig(resolution=resolution))
     spec = sequence_spec(config, 0)
-    return render_depth(spec.scene_at(spec.time_s(3)), config.grid_spec()).tobytes()
+    mesh = depth_mesh(
+        spec.scene_at(spec.time_s(3))
+    )  # cast with Embree (the boxes' own path casts none)
+    return render_depth_mesh(mesh, config.grid_spec(), config.room.height_m).tobytes()
 
 
 # slow tier, in one process: forked after other tests built Embree scenes on several TBB

@@ -1,9 +1,11 @@
-"""Top-down depth (height) maps by casting rays straight down with Embree
-(:func:`raytrace.height_below`).
+"""Top-down depth (height) maps: what a ray straight down meets first.
 
 ``depth = height of the first surface below the ray origin / room height``, in [0, 1]
 (0 = floor level), sampled at cell centres of a :class:`raytrace.GridSpec`. The ceiling is not
-part of the rendered geometry. Works for any triangle mesh (:func:`render_depth_mesh`).
+part of the rendered geometry. A scene's boxes are drawn exactly, without rays
+(:func:`raytrace.boxes_height_below`: the highest top over each cell centre); an imported
+surface is cast with Embree (:func:`render_depth_mesh`, which works for any triangle mesh), and
+the higher of the two is the first hit.
 
 Vertical sheets of an imported mesh (a scanned partition wall: one layer of triangles, no
 thickness) are parallel to every ray and would never show; they are drawn at their top height
@@ -17,6 +19,7 @@ import numpy as np
 from raytrace import (
     GridSpec,
     TriangleMesh,
+    boxes_height_below,
     edge_height_map,
     height_below,
     make_caster,
@@ -68,9 +71,20 @@ def vertical_sheet_heights(surface, grid: GridSpec) -> np.ndarray:
 
 
 def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.ndarray:
-    """Depth map of a warehouse scene, ``(ny, nx)`` float32 in [0, 1]."""
-    depth = render_depth_mesh(depth_mesh(scene), grid, scene.room_size_m[2], backend)
+    """Depth map of a warehouse scene, ``(ny, nx)`` float32 in [0, 1].
+
+    The boxes' tops are exact; ``backend`` casts the imported surface, if there is one. The
+    map is :func:`render_depth_mesh` of :func:`depth_mesh` up to Embree's float32 rounding of
+    the distance (one unit in the last place, tests/test_box_tops.py)."""
+    room_height = scene.room_size_m[2]
+    boxes = scene.without_kinds("ceiling").boxes
+    height = boxes_height_below(boxes[:, 0], boxes[:, 1], grid, room_height + RAY_START_ABOVE_M)
+    depth = np.clip(height / room_height, 0.0, 1.0).astype(np.float32)  # -inf (no box): 0
     if scene.surface is not None:
+        below = scene.surface.kind != KINDS["ceiling"]
+        mesh = surface_to_mesh(scene.surface, below)
+        # Straight down, the first hit is the highest surface: the max of the two maps.
+        depth = np.maximum(depth, render_depth_mesh(mesh, grid, room_height, backend))
         walls = vertical_sheet_heights(scene.surface, grid) / scene.room_size_m[2]
         depth = np.maximum(depth, np.clip(walls, 0.0, 1.0)).astype(np.float32)
     return depth

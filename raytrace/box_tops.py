@@ -1,0 +1,71 @@
+"""Straight-down first hits on axis-aligned boxes, exactly, without casting rays.
+
+A ray pointing straight down from height ``start_z`` at a cell centre ``(x, y)`` first meets
+the top face of the highest box whose closed footprint ``[x_lo, x_hi] x [y_lo, y_hi]`` contains
+``(x, y)`` and whose top is not above ``start_z``: the vertical faces are parallel to the ray
+and the bottom face lies behind the top face. So the height map of a set of boxes is a 2-D
+"max of tops" over their footprints, which a compiled loop fills in a few microseconds per
+thousand boxes, where building an Embree scene of their top faces and casting one ray per cell
+costs milliseconds (the depth frames of ``whgen scenes``).
+
+The heights are the boxes' top coordinates themselves, exact. Embree returns the same surface
+(tested on the default warehouse's frames), but its distance comes from a hardware reciprocal
+estimate refined once (``rcpps`` + Newton in ``rcp()``), which is within one float32 unit in
+the last place of the exact distance and may differ between CPU makes; see docs/performance.md.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .grid import GridSpec
+
+
+@numba.njit(cache=True, nogil=True)
+def _max_tops(lower, upper, xc, yc, start_z, out):  # pragma: no cover (compiled)
+    """``out[r, c] = max(out[r, c], top)`` over every box whose closed footprint holds the
+    centre ``(xc[c], yc[r])`` (``xc``, ``yc`` ascending) and whose top is <= ``start_z``."""
+    for b in range(len(lower)):
+        top = upper[b, 2]
+        # A box with no area in plan gives Embree two degenerate triangles, which it never hits.
+        if top > start_z or not (lower[b, 0] < upper[b, 0] and lower[b, 1] < upper[b, 1]):
+            continue
+        c0 = np.searchsorted(xc, lower[b, 0], side="left")
+        c1 = np.searchsorted(xc, upper[b, 0], side="right")
+        r0 = np.searchsorted(yc, lower[b, 1], side="left")
+        r1 = np.searchsorted(yc, upper[b, 1], side="right")
+        for r in range(r0, r1):
+            for c in range(c0, c1):
+                if top > out[r, c]:
+                    out[r, c] = top
+    return out
+
+
+def boxes_height_below(lower_m, upper_m, grid: GridSpec, start_z_m: float) -> np.ndarray:
+    """Height of the first box top straight below ``start_z_m`` at each cell centre.
+
+    Parameters
+    ----------
+    lower_m, upper_m : (m, 3) float, metres
+        Min and max corners of axis-aligned boxes (float32 boxes are widened to float64
+        exactly).
+    grid : GridSpec
+        Cell centres ``x_min + (col + 0.5) * cell``, ``y_min + (row + 0.5) * cell``.
+    start_z_m : float, metres
+        Where the rays start; boxes whose top is higher are not seen (a ray starting inside a
+        box meets none of its up-facing faces).
+
+    Returns
+    -------
+    (ny, nx) float64, metres
+        The highest top over each cell centre; ``-inf`` where no box covers it.
+    """
+    lower = np.ascontiguousarray(lower_m, dtype=np.float64).reshape(-1, 3)
+    upper = np.ascontiguousarray(upper_m, dtype=np.float64).reshape(-1, 3)
+    if lower.shape != upper.shape:
+        raise ValueError(f"lower_m {lower.shape} and upper_m {upper.shape} differ in shape")
+    out = np.full(grid.shape, -np.inf)
+    if len(lower):
+        _max_tops(lower, upper, grid.x_centers_m, grid.y_centers_m, float(start_z_m), out)
+    return out
