@@ -53,6 +53,15 @@ class DatasetStateError(DatasetError):
     does not exist is 2)."""
 
 
+def cell_centres_m(grid: dict) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)``: each (ny, nx) float64, metres: the cell centres of a manifest's ``grid``
+    (``x = x_min_m + (col + 0.5) * cell_size_m``, row 0 at ``y_min_m``; the dataset card's
+    convention, as ``raytrace.GridSpec.cell_centers_m``)."""
+    x = grid["x_min_m"] + (np.arange(grid["nx"]) + 0.5) * grid["cell_size_m"]
+    y = grid["y_min_m"] + (np.arange(grid["ny"]) + 0.5) * grid["cell_size_m"]
+    return np.meshgrid(x, y)
+
+
 class WhgenDataset(BatchReads):
     """Map-style dataset over a whgen directory; batched reads (:meth:`get_batch`,
     ``__getitems__`` for PyTorch, :meth:`batches`) come from :mod:`warehouse_gen.batches`.
@@ -297,10 +306,7 @@ class WhgenDataset(BatchReads):
 
     def area_masks(self) -> dict:
         """``name -> (ny, nx) bool`` of the evaluation areas (cell centres inside the rectangle)."""
-        g = self.grid
-        x = g["x_min_m"] + (np.arange(g["nx"]) + 0.5) * g["cell_size_m"]
-        y = g["y_min_m"] + (np.arange(g["ny"]) + 0.5) * g["cell_size_m"]
-        X, Y = np.meshgrid(x, y)
+        X, Y = cell_centres_m(self.grid)
         return {
             name: (X >= x0) & (X < x1) & (Y >= y0) & (Y < y1)
             for name, (x0, y0, x1, y1) in self.manifest.get("areas_m", {}).items()

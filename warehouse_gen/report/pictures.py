@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from warehouse_gen.errors import BadInputError, WhgenError
+from warehouse_gen.loader import cell_centres_m
 from warehouse_gen.store import (
     check_output_file,
     check_shard,
@@ -315,10 +316,7 @@ def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
         axes[k].hist(values, bins=60, color="#dd8452")
         axes[k].set(title=f"{name}: {field}", xlabel=unit, ylabel="cells")
         k += 1
-    g = ds.m["grid"]
-    xc = g["x_min_m"] + (np.arange(g["nx"]) + 0.5) * g["cell_size_m"]
-    yc = g["y_min_m"] + (np.arange(g["ny"]) + 0.5) * g["cell_size_m"]
-    xx, yy = np.meshgrid(xc, yc)
+    xx, yy = cell_centres_m(ds.m["grid"])
     for name in radio:
         entry = ds.labels[name]
         rx_h = float(entry["label_config"]["rx_height_m"])

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from warehouse_gen.loader import cell_centres_m
 from warehouse_gen.store import entry_placements
 
 #: The channel each kind of per-scene placement gives (label kind -> channel name).
@@ -68,10 +69,7 @@ def channel_context(manifest: dict, label: str) -> ChannelContext | None:
     names = label_channels(entry)
     if not names:
         return None
-    g = manifest["grid"]
-    x = g["x_min_m"] + (np.arange(g["nx"]) + 0.5) * g["cell_size_m"]
-    y = g["y_min_m"] + (np.arange(g["ny"]) + 0.5) * g["cell_size_m"]
-    xx, yy = np.meshgrid(x, y)
+    xx, yy = cell_centres_m(manifest["grid"])
     kind = entry["kind"]
     if kind == "radio":
         height = float(entry["radio_config"]["rx_height_m"])

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from labels.electromagnetics import free_space_path_gain, wavelength_m
-from warehouse_gen.loader import WhgenDataset
+from warehouse_gen.loader import WhgenDataset, cell_centres_m
 
 from .metrics import evaluate_maps
 from .tasks import TASK_TARGETS, TASKS, task_dataset
@@ -72,13 +72,6 @@ def unexplained_fraction(targets, valid) -> float:
     total = float(((y - y.mean()) ** 2).sum())
     within = float(((targets - cell[None]) ** 2)[valid].sum())
     return within / total if total > 0 else float("nan")
-
-
-def cell_centres_m(grid: dict):
-    """``(x, y)``: (ny, nx) float64 cell centres [m] of a manifest grid."""
-    x = grid["x_min_m"] + (np.arange(grid["nx"]) + 0.5) * grid["cell_size_m"]
-    y = grid["y_min_m"] + (np.arange(grid["ny"]) + 0.5) * grid["cell_size_m"]
-    return np.meshgrid(x, y)
 
 
 def friis_rqmap(grid: dict, tx_positions_m, power_dbm, frequency_hz: float, rx_height_m: float,
