@@ -402,3 +402,52 @@ def test_fine_tuning_and_evaluation_refuse_inputs_the_model_never_saw(labelled):
         evaluate(model, other_room, out, "train")
     with pytest.raises(ValueError, match="--init: the draw channels are scaled by diagonal_m"):
         train("cnn", out, "heat", epochs=1, batch_size=2, init=(model, other_room), label="heat")
+
+
+def test_verify_checks_the_draws_values(labelled, tmp_path):
+    """Each kind of bad value in a shard's draws is named (checked on the stored draws, damaged
+    one way at a time), and `whgen verify` reports it from a damaged file."""
+    import shutil
+
+    import h5py
+
+    from warehouse_gen.store.verify import draw_problems
+
+    _, out = labelled
+    m = read_manifest(out)
+    config, room = m["config"]["draws"], m["room_size_m"]
+    stored = read_draws(out / m["shards"][0]["file"])
+    assert draw_problems(stored, config, room) == []
+
+    def problems(name, change):
+        values = {k: v.copy() for k, v in stored.items()}
+        change(values[name])
+        return draw_problems(values, config, room)
+
+    def nan_row_first(a):  # sample 0's first lamp row NaN, a finite one after it
+        a[0, -1] = a[0, 0]
+        a[0, 0] = np.nan
+
+    high = config["tx"]["height_m"][1]
+    cases = {
+        "tx_m is not finite": problems("tx_m", lambda a: a.__setitem__((0, 0), np.nan)),
+        "tx_m: height outside": problems("tx_m", lambda a: a.__setitem__((0, 2), high + 1)),
+        "tx_m: 1 point(s) outside the room": problems("tx_m", lambda a: a.__setitem__((0, 0), -1.0)),
+        "lamps_m has rows that are neither": problems("lamps_m", lambda a: a.__setitem__((0, 0, 1), np.nan)),
+        "lamps_m has NaN rows before finite ones": problems("lamps_m", nan_row_first),
+        "heat_power_w_per_m is not finite exactly": problems(
+            "heat_power_w_per_m", lambda a: a.__setitem__((0, 0), np.nan)),
+        "heat_power_w_per_m: outside the configured": problems(
+            "heat_power_w_per_m", lambda a: a.__setitem__((0, 0), 1e6)),
+    }  # fmt: skip
+    for text, found in cases.items():
+        assert any(text in p for p in found), (text, found)
+    copy = tmp_path / "ds"
+    shutil.copytree(out, copy)
+    with h5py.File(copy / m["shards"][0]["file"], "r+") as f:
+        f["draws/tx_m"][0, 0] = -5.0
+    result = verify_dataset(copy)
+    assert not result["ok"]
+    assert (
+        f"{m['shards'][0]['file']}: draws/tx_m: 1 point(s) outside the room" in result["problems"]
+    )

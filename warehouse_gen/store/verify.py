@@ -78,17 +78,84 @@ def _dataset_problems(f, where: str, want: dict) -> list[str]:
 
 
 def check_scene_shard(f, where: str, n_expected: int, grid_shape, depth_dtype,
-                      draws: dict | None = None) -> list[str]:  # fmt: skip
+                      draws: dict | None = None, draws_config: dict | None = None,
+                      room_size_m=None) -> list[str]:  # fmt: skip
     """Schema problems of an open scene shard; ``draws`` the datasets of its ``draws`` group
-    (:func:`~.schema.draw_fields` of the manifest's configuration; none: no such group)."""
+    (:func:`~.schema.draw_fields` of the manifest's configuration; none: no such group), whose
+    values are checked against ``draws_config`` (that configuration's ``draws`` section) and
+    the room (``room_size_m``) where both are given."""
     want = {"depth": ((n_expected,) + tuple(grid_shape), depth_dtype)}
     want.update({k: ((n_expected,), np.dtype(v).name) for k, v in SAMPLE_FIELDS.items()})
     want.update({f"{DRAWS_GROUP}/{k}": ((n_expected,) + tail, dtype)
                  for k, (dtype, tail) in (draws or {}).items()})  # fmt: skip
-    problems = check_attrs(f, where) + _dataset_problems(f, where, want)
+    schema = _dataset_problems(f, where, want)
+    problems = check_attrs(f, where) + schema
     if not draws and DRAWS_GROUP in f:
         problems.append(f"{where}: has a {DRAWS_GROUP!r} group its configuration does not draw")
+    elif draws and not schema and draws_config is not None and room_size_m is not None:
+        group = f[DRAWS_GROUP]
+        values = {k: group[k][...] for k in draws}
+        problems += [
+            f"{where}: {DRAWS_GROUP}/{p}" for p in draw_problems(values, draws_config, room_size_m)
+        ]
     return problems + geometry_problems(f, where)
+
+
+def _padded_rows(rows, name: str, lo_hi) -> tuple[list[str], np.ndarray]:
+    """Problems of ``rows`` (N, K, ...): each row all finite or all NaN, the finite ones first,
+    their count per sample within ``lo_hi``; and the (N, K) mask of finite rows."""
+    flat = rows.reshape(rows.shape[0], rows.shape[1], -1)
+    used, empty = np.isfinite(flat).all(axis=2), np.isnan(flat).all(axis=2)
+    out = []
+    if not (used | empty).all():
+        out.append(f"{name} has rows that are neither all finite nor all NaN")
+    count = used.sum(axis=1)
+    if not (used == (np.arange(used.shape[1])[None] < count[:, None])).all():
+        out.append(f"{name} has NaN rows before finite ones")
+    lo, hi = lo_hi
+    if count.size and not ((count >= lo) & (count <= hi)).all():
+        out.append(
+            f"{name}: {int(count.min())}-{int(count.max())} per sample, configured {lo}-{hi}"
+        )
+    return out, used
+
+
+def _outside(points, upper, name: str) -> list[str]:
+    """``name`` has points (..., d) outside the box ``[0, upper[:d]]`` (NaN rows ignored)."""
+    p = points.reshape(-1, points.shape[-1])
+    p = p[np.isfinite(p).all(axis=1)]
+    bad = int(((p < 0) | (p > np.asarray(upper, float)[: p.shape[1]])).any(axis=1).sum())
+    return [f"{name}: {bad} point(s) outside the room"] if bad else []
+
+
+def draw_problems(values: dict, config: dict, room_size_m) -> list[str]:
+    """Value problems of one shard's draws (``values``: name -> (N, ...) array, as
+    :func:`~.schema.draw_fields` names them) against the ``draws`` section ``config`` (plain
+    data) and the room: finite where drawn, NaN padding after the last lamp or source, counts,
+    heights and powers within their configured ranges, every place inside the room."""
+    out = []
+    if "tx_m" in values:
+        tx = values["tx_m"]
+        lo, hi = config["tx"]["height_m"]
+        if not np.isfinite(tx).all():
+            out.append("tx_m is not finite")
+        elif not ((tx[:, 2] >= lo) & (tx[:, 2] <= hi)).all():
+            out.append(f"tx_m: height outside the configured {lo}-{hi} m")
+        out += _outside(tx, room_size_m, "tx_m")
+    if "lamps_m" in values:
+        rows, _ = _padded_rows(values["lamps_m"], "lamps_m", config["lamps"]["count"])
+        out += rows + _outside(values["lamps_m"], room_size_m, "lamps_m")
+    if "heat_sources_m" in values:
+        cfg = config["heat_sources"]
+        rows, used = _padded_rows(values["heat_sources_m"], "heat_sources_m", cfg["count"])
+        out += rows + _outside(values["heat_sources_m"], room_size_m, "heat_sources_m")
+        power = values["heat_power_w_per_m"]
+        lo, hi = cfg["power_w_per_m"]
+        if not (np.isfinite(power) == used).all():
+            out.append("heat_power_w_per_m is not finite exactly where a source is drawn")
+        elif not ((power[used] >= lo) & (power[used] <= hi)).all():
+            out.append(f"heat_power_w_per_m: outside the configured {lo}-{hi} W/m")
+    return out
 
 
 def check_label_shard(
@@ -163,12 +230,15 @@ def verify_dataset(directory) -> dict:
     grid = m.get("grid", {})
     shape = (int(grid.get("ny", 0)), int(grid.get("nx", 0)))
     dtype = m.get("depth_dtype", "float16")
-    draws = draw_fields(m.get("config", {}).get(DRAWS_GROUP))
+    draws_config = m.get("config", {}).get(DRAWS_GROUP)
+    draws = draw_fields(draws_config)
+    room = m.get("room_size_m")
     scene_index = {}
     for rec in m.get("shards", []):
         n = int(rec.get("samples", -1))
         _check_file(directory, rec, problems,
-                    lambda f, where, n=n: check_scene_shard(f, where, n, shape, dtype, draws))  # fmt: skip
+                    lambda f, where, n=n: check_scene_shard(f, where, n, shape, dtype, draws,
+                                                            draws_config, room))  # fmt: skip
         try:
             with h5py.File(directory / rec["file"], "r") as f:
                 scene_index[rec["file"]] = f["sample_index"][...]
