@@ -130,6 +130,8 @@ def main():
     )
     ap.add_argument("--device", default="auto", help="auto, cpu, cuda or mps")
     ap.add_argument("--loader-workers", type=int, default=0, help="DataLoader workers")
+    ap.add_argument("--fresh-head", action="store_true",
+                    help="fine-tunings draw the output layer afresh (train --fresh-head)")  # fmt: skip
     args = ap.parse_args()
     torch.set_num_threads(args.workers)
     if args.resolution is None:
@@ -170,6 +172,7 @@ def run(args, results, s1, s2, ood, t0):
     e1, e2, ef = size["e1"], size["e2"], size["ef"]
     dev = {"device": getattr(args, "device", "auto"),
            "workers": getattr(args, "loader_workers", 0)}  # fmt: skip
+    fresh = {"fresh_head": bool(getattr(args, "fresh_head", False))}
     ckpt = args.out / "checkpoints"
     # the priors and the variance not explained by position: no training, so first
     results["stage1"]["position"] = stage1_position_prior(s1)
@@ -197,8 +200,9 @@ def run(args, results, s1, s2, ood, t0):
     _save(args, results)
     for name in ("vit", "cnn", "mlp"):
         tuned = train(
-            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label=fewshot[0][1], **dev
-        )
+            name, s2, "radio", epochs=e2, batch_size=16, init=pre[name], label=fewshot[0][1],
+            **fresh, **dev,
+        )  # fmt: skip
         save_checkpoint(ckpt / f"{name}-stage2.pt", *tuned)
         results["stage2"][name] = r = evaluate(*tuned, s2)
         _log(results, f"stage2 {name}", r, t0)
@@ -208,7 +212,7 @@ def run(args, results, s1, s2, ood, t0):
         _save(args, results)
     for task, label in fewshot:
         for init in ("pretrained", "scratch"):
-            kw = {"init": pre["vit"]} if init == "pretrained" else {"window": 4}
+            kw = {"init": pre["vit"], **fresh} if init == "pretrained" else {"window": 4}
             model = train(
                 "vit",
                 s2,

@@ -22,7 +22,7 @@ from warehouse_gen.torchdata import TorchDataset  # noqa: E402
 from warehouse_gen.train.checkpoint import load_checkpoint, save_checkpoint  # noqa: E402
 from warehouse_gen.train.loop import evaluate, learned_target, task_dataset, train  # noqa: E402
 from warehouse_gen.train.metrics import evaluate_maps, psnr  # noqa: E402
-from warehouse_gen.train.models import MODELS, build_model, n_params  # noqa: E402
+from warehouse_gen.train.models import MODELS, build_model, n_params, output_layer  # noqa: E402
 
 from .conftest import tiny_config  # noqa: E402
 
@@ -97,6 +97,28 @@ def test_fine_tuning_starts_from_the_pretrained_weights(dataset):
     assert cfg["init"] == "stage1" and cfg["in_channels"] == 2
     result = evaluate(tuned, cfg, dataset)
     assert {"global", "area1", "area5", "inference_ms_per_map"} <= set(result)
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_a_fresh_head_replaces_the_output_layer_only(dataset, name):
+    """--fresh-head: every weight of the pre-trained model is kept except the output layer's,
+    which is drawn afresh (lr 1e-12: the weights are those training starts from)."""
+    pre = train(name, dataset, "stage1", window=2, epochs=1, batch_size=8, seed=1, limit=4)
+    tuned, cfg = train(name, dataset, "radio", epochs=1, batch_size=8, lr=1e-12, init=pre,
+                       fresh_head=True, limit=4)  # fmt: skip
+    head = {f"{n}" for n, _ in output_layer(pre[0]).named_parameters()}
+    prefix = next(n for n, m in pre[0].named_modules() if m is output_layer(pre[0]))
+    head = {f"{prefix}.{n}" for n in head}
+    a, b = dict(pre[0].named_parameters()), dict(tuned.named_parameters())
+    assert head and head < set(a)
+    for n in a:
+        if n in head:
+            assert not torch.allclose(a[n], b[n], atol=1e-3), n
+        else:
+            torch.testing.assert_close(a[n], b[n], atol=1e-6, rtol=0)
+    assert cfg["fresh_head"] is True
+    with pytest.raises(ValueError, match="--fresh-head needs --init"):
+        train(name, dataset, "radio", window=2, epochs=1, fresh_head=True)
 
 
 def test_fine_tuning_leaves_the_pretrained_model_as_it_was(dataset):

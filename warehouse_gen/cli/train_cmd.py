@@ -39,6 +39,8 @@ def _torch():
 )
 @click.option("--init", "init_path", type=click.Path(dir_okay=False), default=None,
               help="Start from this checkpoint (fine-tune the stage-1 geometry model).")  # fmt: skip
+@click.option("--fresh-head", is_flag=True,
+              help="With --init: draw the output layer afresh, keep the rest of the model.")  # fmt: skip
 @click.option("--epochs", type=click.IntRange(min=1), default=10, show_default=True,
               help="Passes over the training split.")  # fmt: skip
 @click.option("--batch-size", type=click.IntRange(min=1), default=16, show_default=True,
@@ -80,6 +82,7 @@ def train(
     model_name,
     out_path,
     init_path,
+    fresh_head,
     epochs,
     batch_size,
     lr,
@@ -161,7 +164,7 @@ def train(
 
     try:
         model, config = run_train(model_name, directory, task, window=window, epochs=epochs,
-                                  batch_size=batch_size, lr=lr, seed=seed, init=init, limit=limit,
+                                  batch_size=batch_size, lr=lr, seed=seed, init=init, fresh_head=fresh_head, limit=limit,
                                   label=label, device=device, workers=workers,
                                   val_fraction=val_fraction, amp=amp, resume=resume,
                                   on_step=on_step, on_epoch=on_epoch,

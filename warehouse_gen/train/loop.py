@@ -15,7 +15,7 @@ from warehouse_gen.torchdata import TorchDataset
 from .channels import batch_channels, channel_context
 from .hardware import amp_enabled, autocast, grad_scaler, resolve_device
 from .metrics import evaluate_maps
-from .models import build_model, n_params
+from .models import build_model, n_params, reset_output_layer
 from .tasks import TASK_TARGETS, task_dataset
 
 
@@ -61,6 +61,7 @@ def train(
     lr: float = 1e-3,
     seed: int = 0,
     init: tuple | None = None,
+    fresh_head: bool = False,
     limit: int | None = None,
     label: str | None = None,
     width: float = 1.0,
@@ -78,7 +79,8 @@ def train(
 
     ``init`` = ``(model, config)`` of a checkpoint to start from (fine-tuning from the geometry
     foundation model; a copy is trained, ``init`` itself is left as it is); otherwise from
-    scratch. Adam, MSE (over valid cells for labels).
+    scratch; with ``fresh_head`` the output layer of the copy is drawn afresh
+    (:func:`.models.reset_output_layer`). Adam, MSE (over valid cells for labels).
 
     Parameters
     ----------
@@ -117,6 +119,8 @@ def train(
         raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction!r}")
     if workers < 0:
         raise ValueError(f"workers must be >= 0, got {workers!r}")
+    if fresh_head and init is None:
+        raise ValueError("--fresh-head needs --init (a model from scratch has no head to replace)")
     dev = resolve_device(device)
     use_amp = amp_enabled(dev, amp)
     torch.manual_seed(seed)
@@ -147,6 +151,8 @@ def train(
         # a copy: the caller's model stays the pre-trained one (reproduce.py starts several
         # fine-tunings from one stage-1 model; training it in place let each start from the last)
         model = copy.deepcopy(model)
+        if fresh_head:
+            reset_output_layer(model)
     else:
         # a stage-2 frame takes at least one channel, the draws one each
         in_channels = max(window, 1 + len(ctx.names)) if ctx is not None else window
@@ -180,10 +186,12 @@ def train(
         "val_fraction": val_fraction,
         "val_samples": 0 if val_ds is None else len(val_ds),
         "init": None if init is None else init[1].get("task"),
+        "fresh_head": fresh_head,
         "params": n_params(model),
     }
     if resume is not None:
         config["init"] = resume[1].get("init")
+        config["fresh_head"] = bool(resume[1].get("fresh_head", False))
     model.train()
     for epoch in range(start, epochs):
         t0 = time.perf_counter()

@@ -107,6 +107,20 @@ class ViTUNet(nn.Module):
         return torch.sigmoid(self.out(y))
 
 
+def output_layer(model: nn.Module) -> nn.Module:
+    """The layer that makes the output map's logits: the patch MLP's last linear layer, the
+    U-Nets' final 1 x 1 convolution."""
+    return model.net[-1] if isinstance(model, PatchMLP) else model.out
+
+
+def reset_output_layer(model: nn.Module) -> None:
+    """Draw the output layer's weights afresh (its own initialisation, from torch's seeded
+    generator): fine-tuning then keeps what the backbone learned but not the logits it was
+    trained to give for another target (a stage-1 MLP's are about -156 on stage-2 inputs, where
+    the sigmoid has no gradient; docs/reproduction.md)."""
+    output_layer(model).reset_parameters()
+
+
 def build_model(name: str, in_channels: int, size: int, width: float = 1.0) -> nn.Module:
     """A backbone by name; ``width`` scales its size (1.0: about 0.6 M parameters)."""
     if name == "mlp":
