@@ -16,13 +16,13 @@ the last place of the exact distance and may differ between CPU makes; see docs/
 
 from __future__ import annotations
 
-import numba
+import functools
+
 import numpy as np
 
 from .grid import GridSpec
 
 
-@numba.njit(cache=True, nogil=True)
 def _max_tops(lower, upper, xc, yc, start_z, out):  # pragma: no cover (compiled)
     """``out[r, c] = max(out[r, c], top)`` over every box whose closed footprint holds the
     centre ``(xc[c], yc[r])`` (``xc``, ``yc`` ascending) and whose top is <= ``start_z``."""
@@ -40,6 +40,15 @@ def _max_tops(lower, upper, xc, yc, start_z, out):  # pragma: no cover (compiled
                 if top > out[r, c]:
                     out[r, c] = top
     return out
+
+
+@functools.lru_cache(maxsize=1)
+def _compiled():
+    """:func:`_max_tops` compiled (numba loads on the first depth map, not on import: importing
+    whgen's configuration, and so every command, must not pay for it)."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(_max_tops)
 
 
 def boxes_height_below(lower_m, upper_m, grid: GridSpec, start_z_m: float) -> np.ndarray:
@@ -67,5 +76,5 @@ def boxes_height_below(lower_m, upper_m, grid: GridSpec, start_z_m: float) -> np
         raise ValueError(f"lower_m {lower.shape} and upper_m {upper.shape} differ in shape")
     out = np.full(grid.shape, -np.inf)
     if len(lower):
-        _max_tops(lower, upper, grid.x_centers_m, grid.y_centers_m, float(start_z_m), out)
+        _compiled()(lower, upper, grid.x_centers_m, grid.y_centers_m, float(start_z_m), out)
     return out

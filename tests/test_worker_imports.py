@@ -22,3 +22,16 @@ def test_a_scene_worker_does_not_import_the_radio_solver(tmp_path):
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
+
+
+def test_importing_the_cli_and_configuration_loads_no_compiler():
+    """Every command imports the CLI and the configuration: numba (about 0.2-0.5 s) and the
+    radio solver load where a depth map or a label is computed, not on import."""
+    code = (
+        "import sys\n"
+        "import warehouse_gen.cli.main, warehouse_gen.config, warehouse_gen.geometry, raytrace\n"
+        "loaded = sorted(m for m in ('numba', 'labels.radio.solver') if m in sys.modules)\n"
+        "assert not loaded, loaded\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
