@@ -71,6 +71,8 @@ def bench(resolution: int, frames: int) -> dict:
         height = np.where(tri != -1, start_z - dist.astype(np.float64), 0.0)
         embree_depth = np.clip(height / config.room.height_m, 0.0, 1.0).astype(np.float32)
         worst = max(worst, float(np.abs(depth - embree_depth.reshape(depth.shape)).max()))
+        # the same surfaces: within Embree's float32 rounding (tests/test_box_tops.py)
+        assert worst <= 2 * float(np.spacing(np.float32(start_z))) / config.room.height_m, worst
         if frame < 0:
             continue
         t["scene"] += ta - t0

@@ -170,13 +170,12 @@ def _save(args, results):
 def run(args, results, s1, s2, ood, t0):
     size = results.get("sizes") or sizes(args.scale)
     e1, e2, ef = size["e1"], size["e2"], size["ef"]
-    dev = {"device": getattr(args, "device", "auto"),
-           "workers": getattr(args, "loader_workers", 0)}  # fmt: skip
-    fresh = {"fresh_head": bool(getattr(args, "fresh_head", False))}
+    dev = {"device": args.device, "workers": args.loader_workers}
+    fresh = {"fresh_head": args.fresh_head}
     ckpt = args.out / "checkpoints"
     # the priors and the variance not explained by position: no training, so first
     results["stage1"]["position"] = stage1_position_prior(s1)
-    fewshot = fewshot_sets(getattr(args, "family", ""))
+    fewshot = fewshot_sets(args.family)
     for task, label in fewshot:
         p = score_priors(s2, task, label)
         results["unexplained_fraction"][label] = {

@@ -4,14 +4,19 @@ A ray pointing straight down from height ``start_z`` at a cell centre ``(x, y)``
 the top face of the highest box whose closed footprint ``[x_lo, x_hi] x [y_lo, y_hi]`` contains
 ``(x, y)`` and whose top is not above ``start_z``: the vertical faces are parallel to the ray
 and the bottom face lies behind the top face. So the height map of a set of boxes is a 2-D
-"max of tops" over their footprints, which a compiled loop fills in a few microseconds per
-thousand boxes, where building an Embree scene of their top faces and casting one ray per cell
-costs milliseconds (the depth frames of ``whgen scenes``).
+"max of tops" over their footprints, which a compiled loop fills in well under a millisecond
+for a default 128 px frame (about 2 000 boxes; the cost grows with the cells the footprints
+cover), where building an Embree scene of their top faces and casting one ray per cell costs
+several milliseconds (the depth frames of ``whgen scenes``).
 
 The heights are the boxes' top coordinates themselves, exact. Embree returns the same surface
-(tested on the default warehouse's frames), but its distance comes from a hardware reciprocal
-estimate refined once (``rcpps`` + Newton in ``rcp()``), which is within one float32 unit in
-the last place of the exact distance and may differ between CPU makes; see docs/performance.md.
+on the warehouse's frames (tested), but its distance comes from a hardware reciprocal estimate
+refined once (``rcpps`` + Newton in ``rcp()``), up to about 1.5 float32 units in the last place
+from the exact distance (tested to 2), and the estimate may differ between CPU makes. The
+footprint test compares float64 cell centres with the boxes' float32 edges; Embree sees the
+centres rounded to float32 in its local frame, so a box edge within that rounding of a cell
+centre that float32 cannot hold exactly can be on the other side for Embree (none in the
+generated scenes tested; docs/performance.md).
 """
 
 from __future__ import annotations

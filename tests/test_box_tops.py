@@ -10,7 +10,7 @@ reciprocal estimate, two float32 units in the last place of the ray length; the 
 import numpy as np
 import pytest
 
-from raytrace import GridSpec, NumpyCaster, boxes_height_below, height_below
+from raytrace import GridSpec, NumpyCaster, boxes_height_below, height_below, mesh_height_below
 from warehouse_gen.config import DatasetConfig, RenderConfig
 from warehouse_gen.config.presets import resolve_preset
 from warehouse_gen.generation import sequence_spec
@@ -43,12 +43,24 @@ def test_one_box_covers_the_centres_inside_its_footprint():
     assert np.all(h == -np.inf)
 
 
+def embree_heights(*boxes):
+    """The same boxes' heights through Embree (their top faces; 0 where no hit)."""
+    b = np.asarray(boxes, dtype=np.float32).reshape(-1, 2, 3)
+    return mesh_height_below(boxes_to_mesh(b, np.zeros(len(b)), "up"), GRID, START_Z_M)
+
+
 def test_the_footprint_is_closed_and_a_flat_box_is_not_seen():
-    edges = heights([[1.5, 0.5, 0.0], [2.5, 1.5, 1.0]])  # its edges pass through centres
+    """Edges through cell centres (exact in float32 here) count, as for Embree; a box with no
+    width or depth in plan is not seen, as Embree never hits such faces."""
+    cases = {"edges on centres": [[1.5, 0.5, 0.0], [2.5, 1.5, 1.0]],
+             "no width in x": [[1.5, 1.0, 0.0], [1.5, 3.0, 2.0]],
+             "no depth in y": [[1.0, 1.5, 0.0], [3.0, 1.5, 2.0]]}  # fmt: skip
+    edges = heights(cases["edges on centres"])
     assert np.array_equal(edges[0:2, 1:3], np.full((2, 2), 1.0)) and (edges == 1.0).sum() == 4
-    # on a line of centres, with no width in x (depth in y): Embree never hits such faces
-    assert np.all(heights([[1.5, 1.0, 0.0], [1.5, 3.0, 2.0]]) == -np.inf)
-    assert np.all(heights([[1.0, 1.5, 0.0], [3.0, 1.5, 2.0]]) == -np.inf)
+    assert np.all(heights(cases["no width in x"]) == -np.inf)
+    assert np.all(heights(cases["no depth in y"]) == -np.inf)
+    for name, box in cases.items():
+        assert np.array_equal(np.maximum(heights(box), 0.0), embree_heights(box)), name
 
 
 def test_the_highest_top_wins_and_boxes_above_the_start_are_not_seen():
@@ -80,7 +92,7 @@ def test_default_warehouse_frames_meet_the_surfaces_embree_meets(resolution):
     config = DatasetConfig(render=RenderConfig(resolution=resolution))
     grid, h = config.grid_spec(), config.room.height_m
     tol_depth = embree_tolerance_m(h + RAY_START_ABOVE_M) / h
-    differing = 0
+    raised = 0.0
     for base in (0, 1):
         spec = sequence_spec(config, base)
         for frame in (0, 7, 19):
@@ -89,10 +101,11 @@ def test_default_warehouse_frames_meet_the_surfaces_embree_meets(resolution):
             assert exact.dtype == embree.dtype == np.float32
             d = np.abs(exact.astype(np.float64) - embree)
             assert d.max() <= tol_depth, (base, frame)
-            differing += (d > 0).sum()
+            assert np.array_equal(exact > 0, embree > 0), (base, frame)  # the same coverage
+            raised += (exact > 0).mean()
             tops = np.unique(scene.without_kinds("ceiling").boxes[:, 1, 2])
             assert np.isin(exact[exact > 0], np.float32(tops / h)).all()  # every value a top
-    assert differing > 0  # Embree's rounding shows: the two paths are really compared
+    assert raised / 6 > 0.1  # racks and goods, not only the floor: a real comparison
 
 
 def test_a_diverse_layout_meets_the_same_surfaces():
@@ -104,3 +117,31 @@ def test_a_diverse_layout_meets_the_same_surfaces():
         render_depth(scene, grid).astype(np.float64) - render_depth_mesh(depth_mesh(scene), grid, h)
     )
     assert d.max() <= embree_tolerance_m(h + RAY_START_ABOVE_M) / h
+
+
+def test_boxes_and_an_imported_surface_meet_the_highest_first(tmp_path):
+    """A scene with boxes and an imported surface (the example scan): the drawn boxes and the
+    cast surface give the first hit of one Embree cast of both (their joined depth mesh)."""
+    import dataclasses
+
+    from warehouse_gen.exchange import ImportConfig, build_surface
+    from warehouse_gen.exchange.examplescan import example_scan, write_ply
+    from warehouse_gen.geometry.depth import vertical_sheet_heights
+    from warehouse_gen.scene import KINDS, MATERIALS
+
+    scan, _, _ = build_surface(write_ply(tmp_path / "scan.ply", *example_scan()), ImportConfig())
+    boxes = np.array([[[1.0, 1.0, 0.0], [2.5, 2.0, 1.7]], [[3.0, 1.0, 0.0], [5.0, 1.6, 2.9]]],
+                     np.float32)  # fmt: skip
+    scene = dataclasses.replace(scan, boxes=boxes, kind=np.full(2, KINDS["goods"], np.uint8),
+                                material=np.full(2, MATERIALS["wood"], np.uint8))  # fmt: skip
+    h = scene.room_size_m[2]
+    grid = GridSpec.covering(scene.room_size_m[0], scene.room_size_m[1], 48)
+    got = render_depth(scene, grid)
+    # one cast of both, and the scan's partition (a vertical sheet) drawn at its top as before
+    sheets = np.clip(vertical_sheet_heights(scene.surface, grid) / h, 0.0, 1.0)
+    want = np.maximum(render_depth_mesh(depth_mesh(scene), grid, h), sheets)
+    assert (got == np.float32(boxes[0, 1, 2] / h)).sum() > 4  # a box seen
+    assert (got > np.float32(3.0 / h)).sum() > 20  # the scan's racks seen
+    assert (
+        np.abs(got.astype(np.float64) - want).max() <= embree_tolerance_m(h + RAY_START_ABOVE_M) / h
+    )

@@ -439,6 +439,11 @@ def test_verify_checks_the_draws_values(labelled, tmp_path):
             "heat_power_w_per_m", lambda a: a.__setitem__((0, 0), np.nan)),
         "heat_power_w_per_m: outside the configured": problems(
             "heat_power_w_per_m", lambda a: a.__setitem__((0, 0), 1e6)),
+        "lamps_m: 0-": problems("lamps_m", lambda a: a.__setitem__(0, np.nan)),
+        "lamps_m: 1 point(s) outside the room": problems(
+            "lamps_m", lambda a: a.__setitem__((0, 0, 2), room[2] + 1)),
+        "heat_sources_m: 1 point(s) outside the room": problems(
+            "heat_sources_m", lambda a: a.__setitem__((0, 0, 1), -2.0)),
     }  # fmt: skip
     for text, found in cases.items():
         assert any(text in p for p in found), (text, found)

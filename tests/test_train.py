@@ -121,6 +121,21 @@ def test_a_fresh_head_replaces_the_output_layer_only(dataset, name):
         train(name, dataset, "radio", window=2, epochs=1, fresh_head=True)
 
 
+def test_a_fresh_head_run_resumes_as_itself(dataset):
+    """Resuming a --fresh-head fine-tuning takes --fresh-head again, as every other key of the
+    run; without it the resume is refused naming the key."""
+    pre = train("mlp", dataset, "stage1", window=2, epochs=1, batch_size=8, seed=1, limit=4)
+    saved = []
+    kw = dict(batch_size=8, limit=4, device="cpu")
+    model, cfg = train("mlp", dataset, "radio", epochs=1, init=pre, fresh_head=True, **kw,
+                       on_checkpoint=lambda m, c, s: saved.append(s))  # fmt: skip
+    resumed, rcfg = train("mlp", dataset, "radio", epochs=2, fresh_head=True, **kw,
+                          resume=(model, cfg, saved[0]))  # fmt: skip
+    assert rcfg["fresh_head"] is True and rcfg["init"] == "stage1"
+    with pytest.raises(ValueError, match="fresh_head=True, this run has fresh_head=False"):
+        train("mlp", dataset, "radio", epochs=2, **kw, resume=(model, cfg, saved[0]))
+
+
 def test_fine_tuning_leaves_the_pretrained_model_as_it_was(dataset):
     """Several fine-tunings start from one stage-1 model (bench/reproduce.py): each must
     start from the stage-1 weights, not from the previous fine-tuning's."""

@@ -164,9 +164,10 @@ def train(
 
     try:
         model, config = run_train(model_name, directory, task, window=window, epochs=epochs,
-                                  batch_size=batch_size, lr=lr, seed=seed, init=init, fresh_head=fresh_head, limit=limit,
-                                  label=label, device=device, workers=workers,
-                                  val_fraction=val_fraction, amp=amp, resume=resume,
+                                  batch_size=batch_size, lr=lr, seed=seed, init=init,
+                                  fresh_head=fresh_head, limit=limit, label=label,
+                                  device=device, workers=workers, val_fraction=val_fraction,
+                                  amp=amp, resume=resume,
                                   on_step=on_step, on_epoch=on_epoch,
                                   on_checkpoint=on_checkpoint)  # fmt: skip
     except DatasetError:

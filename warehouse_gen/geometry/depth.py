@@ -57,9 +57,13 @@ def depth_mesh(scene: Scene) -> TriangleMesh:
     boxes = scene.without_kinds("ceiling")
     mesh = boxes_to_mesh(boxes.boxes, boxes.material, faces="up")
     if scene.surface is not None:
-        below = scene.surface.kind != KINDS["ceiling"]
-        mesh = join_meshes(mesh, surface_to_mesh(scene.surface, below))
+        mesh = join_meshes(mesh, _surface_below_ceiling(scene))
     return mesh
+
+
+def _surface_below_ceiling(scene: Scene) -> TriangleMesh:
+    """The triangles of the scene's imported surface except its ceiling."""
+    return surface_to_mesh(scene.surface, scene.surface.kind != KINDS["ceiling"])
 
 
 def vertical_sheet_heights(surface, grid: GridSpec) -> np.ndarray:
@@ -75,16 +79,15 @@ def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.nd
 
     The boxes' tops are exact; ``backend`` casts the imported surface, if there is one. The
     map is :func:`render_depth_mesh` of :func:`depth_mesh` up to Embree's float32 rounding of
-    the distance (one unit in the last place, tests/test_box_tops.py)."""
+    the distance (up to about 1.5 units in the last place, tests/test_box_tops.py)."""
     room_height = scene.room_size_m[2]
     boxes = scene.without_kinds("ceiling").boxes
     height = boxes_height_below(boxes[:, 0], boxes[:, 1], grid, room_height + RAY_START_ABOVE_M)
     depth = np.clip(height / room_height, 0.0, 1.0).astype(np.float32)  # -inf (no box): 0
     if scene.surface is not None:
-        below = scene.surface.kind != KINDS["ceiling"]
-        mesh = surface_to_mesh(scene.surface, below)
+        mesh = _surface_below_ceiling(scene)
         # Straight down, the first hit is the highest surface: the max of the two maps.
         depth = np.maximum(depth, render_depth_mesh(mesh, grid, room_height, backend))
-        walls = vertical_sheet_heights(scene.surface, grid) / scene.room_size_m[2]
+        walls = vertical_sheet_heights(scene.surface, grid) / room_height
         depth = np.maximum(depth, np.clip(walls, 0.0, 1.0)).astype(np.float32)
     return depth

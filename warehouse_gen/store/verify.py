@@ -2,7 +2,10 @@
 
 Checks per shard: existence, byte size, sha256, that it opens as HDF5, the schema (datasets,
 shapes, dtypes), sample counts, and every chunk of every dataset read back (HDF5 verifies the
-fletcher32 checksum of each chunk on read, so a flipped byte inside a chunk fails loudly).
+fletcher32 checksum of each chunk on read, so a flipped byte inside a chunk fails loudly); the
+values where the schema says what they may be: no NaN or +inf in a valid cell of a label
+shard's own maps, and a scene shard's per-scene draws against their configuration and the
+room (:func:`draw_problems`).
 """
 
 from __future__ import annotations

@@ -119,7 +119,7 @@ def train(
         raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction!r}")
     if workers < 0:
         raise ValueError(f"workers must be >= 0, got {workers!r}")
-    if fresh_head and init is None:
+    if fresh_head and init is None and resume is None:
         raise ValueError("--fresh-head needs --init (a model from scratch has no head to replace)")
     dev = resolve_device(device)
     use_amp = amp_enabled(dev, amp)
@@ -134,7 +134,7 @@ def train(
     start = 0
     if resume is not None:
         model, base, state = resume
-        _check_resume(base, model_name, task, ds.label, batch_size, lr, seed)
+        _check_resume(base, model_name, task, ds.label, batch_size, lr, seed, fresh_head)
         _check_channels(base, ctx, "--resume", ds.label)
         in_channels, start = base["in_channels"], int(state["epoch"])
         if start >= epochs:
@@ -191,7 +191,6 @@ def train(
     }
     if resume is not None:
         config["init"] = resume[1].get("init")
-        config["fresh_head"] = bool(resume[1].get("fresh_head", False))
     model.train()
     for epoch in range(start, epochs):
         t0 = time.perf_counter()
@@ -283,12 +282,14 @@ def _check_channels(base, ctx, flag: str, label) -> None:
         )
 
 
-def _check_resume(base, model_name, task, label, batch_size, lr, seed):
-    """Refuse to resume a checkpoint into a different run (ValueError naming the key)."""
+def _check_resume(base, model_name, task, label, batch_size, lr, seed, fresh_head=False):
+    """Refuse to resume a checkpoint into a different run (ValueError naming the key; a
+    checkpoint from before ``fresh_head`` existed had none)."""
     want = {"model": model_name, "task": task, "label": label, "batch_size": batch_size,
-            "lr": lr, "seed": seed}  # fmt: skip
+            "lr": lr, "seed": seed, "fresh_head": fresh_head}  # fmt: skip
+    defaults = {"fresh_head": False}
     for key, value in want.items():
-        if base.get(key) != value:
+        if base.get(key, defaults.get(key)) != value:
             raise ValueError(
                 f"--resume: the checkpoint was trained with {key}={base.get(key)!r}, "
                 f"this run has {key}={value!r}"
