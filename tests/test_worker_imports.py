@@ -1,5 +1,6 @@
-"""What a scene worker loads: building a scene shard never imports the radio solver (numba
-kernels, scipy.special: about 2 s of start-up per worker process), which loads on first use."""
+"""What a process loads: building a scene shard never imports the radio solver (numba kernels,
+scipy.special: about 2 s of start-up per worker process), and importing the CLI or the
+configuration loads no compiler; each loads on first use. Checked in fresh interpreters."""
 
 from __future__ import annotations
 
@@ -7,8 +8,14 @@ import subprocess
 import sys
 
 
+def assert_runs(code: str) -> None:
+    """Run ``code`` in a fresh interpreter; its assertions must hold."""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+
+
 def test_a_scene_worker_does_not_import_the_radio_solver(tmp_path):
-    code = (
+    assert_runs(
         "import sys\n"
         "from tests.conftest import tiny_config\n"
         "from warehouse_gen.pipeline import ShardTask, build_scene_shard, dataset_attrs\n"
@@ -20,18 +27,14 @@ def test_a_scene_worker_does_not_import_the_radio_solver(tmp_path):
         "assert labels.check_radio_inputs is labels.radio.check_inputs\n"
         "assert 'labels.radio.solver' in sys.modules\n"
     )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
 
 
 def test_importing_the_cli_and_configuration_loads_no_compiler():
     """Every command imports the CLI and the configuration: numba (about 0.2-0.5 s) and the
     radio solver load where a depth map or a label is computed, not on import."""
-    code = (
+    assert_runs(
         "import sys\n"
         "import warehouse_gen.cli.main, warehouse_gen.config, warehouse_gen.geometry, raytrace\n"
         "loaded = sorted(m for m in ('numba', 'labels.radio.solver') if m in sys.modules)\n"
         "assert not loaded, loaded\n"
     )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
