@@ -289,9 +289,10 @@ def _check_resume(base, model_name, task, label, batch_size, lr, seed, fresh_hea
             "lr": lr, "seed": seed, "fresh_head": fresh_head}  # fmt: skip
     defaults = {"fresh_head": False}
     for key, value in want.items():
-        if base.get(key, defaults.get(key)) != value:
+        had = base.get(key, defaults.get(key))
+        if had != value:
             raise ValueError(
-                f"--resume: the checkpoint was trained with {key}={base.get(key)!r}, "
+                f"--resume: the checkpoint was trained with {key}={had!r}, "
                 f"this run has {key}={value!r}"
             )
 
