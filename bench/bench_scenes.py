@@ -27,6 +27,7 @@ from raytrace import EmbreeCaster, check_rays, embree_direct
 from warehouse_gen.config import DatasetConfig, RenderConfig, SequenceConfig, StorageConfig
 from warehouse_gen.generation import sequence_spec
 from warehouse_gen.geometry import RAY_START_ABOVE_M, depth_mesh, down_rays, render_depth
+from warehouse_gen.geometry.depth import height_to_depth
 from warehouse_gen.pipeline import ShardTask, build_scene_shard, dataset_attrs
 
 
@@ -69,7 +70,7 @@ def bench(resolution: int, frames: int) -> dict:
         assert np.array_equal(raw["primID"], hits.triangle) and np.array_equal(tri, hits.triangle)
         assert raw["tfar"].tobytes() == dist.tobytes()
         height = np.where(tri != -1, start_z - dist.astype(np.float64), 0.0)
-        embree_depth = np.clip(height / config.room.height_m, 0.0, 1.0).astype(np.float32)
+        embree_depth = height_to_depth(height, config.room.height_m)
         worst = max(worst, float(np.abs(depth - embree_depth.reshape(depth.shape)).max()))
         # the same surfaces: within Embree's float32 rounding (tests/test_box_tops.py)
         assert worst <= 2 * float(np.spacing(np.float32(start_z))) / config.room.height_m, worst

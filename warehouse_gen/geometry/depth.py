@@ -34,6 +34,12 @@ from .meshing import boxes_to_mesh, join_meshes, surface_to_mesh
 RAY_START_ABOVE_M = 1.0
 
 
+def height_to_depth(height_m, room_height_m: float) -> np.ndarray:
+    """Depth values of heights ``height_m`` [m]: ``height / room height``, clipped to [0, 1]
+    (a cell no surface covers, height 0 or -inf, is 0), float32."""
+    return np.clip(np.asarray(height_m) / room_height_m, 0.0, 1.0).astype(np.float32)
+
+
 def render_depth_mesh(
     mesh: TriangleMesh, grid: GridSpec, room_height_m: float, backend: str = "embree"
 ) -> np.ndarray:
@@ -48,7 +54,7 @@ def render_depth_mesh(
         height = mesh_height_below(mesh, grid, start_z)
     else:
         height = height_below(make_caster(mesh, backend), grid, start_z)
-    return np.clip(height / room_height_m, 0.0, 1.0).astype(np.float32)
+    return height_to_depth(height, room_height_m)
 
 
 def depth_mesh(scene: Scene) -> TriangleMesh:
@@ -83,11 +89,11 @@ def render_depth(scene: Scene, grid: GridSpec, backend: str = "embree") -> np.nd
     room_height = scene.room_size_m[2]
     boxes = scene.without_kinds("ceiling").boxes
     height = boxes_height_below(boxes[:, 0], boxes[:, 1], grid, room_height + RAY_START_ABOVE_M)
-    depth = np.clip(height / room_height, 0.0, 1.0).astype(np.float32)  # -inf (no box): 0
+    depth = height_to_depth(height, room_height)
     if scene.surface is not None:
         mesh = _surface_below_ceiling(scene)
         # Straight down, the first hit is the highest surface: the max of the two maps.
         depth = np.maximum(depth, render_depth_mesh(mesh, grid, room_height, backend))
-        walls = vertical_sheet_heights(scene.surface, grid) / room_height
-        depth = np.maximum(depth, np.clip(walls, 0.0, 1.0)).astype(np.float32)
+        walls = vertical_sheet_heights(scene.surface, grid)
+        depth = np.maximum(depth, height_to_depth(walls, room_height))
     return depth
