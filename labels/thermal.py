@@ -14,8 +14,6 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from raytrace import GridSpec
 
@@ -98,6 +96,10 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
     -------
     T : (ny, nx) float64
     """
+    # scipy.sparse is imported here, not with the module: every whgen command imports the label
+    # configs, and only a heat label solves (about 0.35 s of each command's start-up)
+    import scipy.sparse as sp
+
     k = np.asarray(k, dtype=np.float64)
     q = np.asarray(q, dtype=np.float64)
     ny, nx = k.shape
@@ -168,6 +170,9 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
 
 
 def _solve(A, b):
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
     # Rows with no conductance at all (isolated zero-k cells) would make A singular: pin them.
     d = A.diagonal()
     iso = d == 0

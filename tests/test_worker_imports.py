@@ -1,6 +1,6 @@
 """What a process loads: building a scene shard never imports the radio solver (numba kernels,
 scipy.special: about 2 s of start-up per worker process), and importing the CLI or the
-configuration loads no compiler; each loads on first use. Checked in fresh interpreters."""
+configuration loads no compiler and no sparse solver; each loads on first use. Checked in fresh interpreters."""
 
 from __future__ import annotations
 
@@ -30,11 +30,13 @@ def test_a_scene_worker_does_not_import_the_radio_solver(tmp_path):
 
 
 def test_importing_the_cli_and_configuration_loads_no_compiler():
-    """Every command imports the CLI and the configuration: numba (about 0.2-0.5 s) and the
-    radio solver load where a depth map or a label is computed, not on import."""
+    """Every command imports the CLI and the configuration: numba (about 0.2-0.5 s), the
+    radio solver and scipy.sparse (the heat solver's, about 0.35 s) load where a depth map or a
+    label is computed, not on import."""
     assert_runs(
         "import sys\n"
         "import warehouse_gen.cli.main, warehouse_gen.config, warehouse_gen.geometry, raytrace\n"
-        "loaded = sorted(m for m in ('numba', 'labels.radio.solver') if m in sys.modules)\n"
+        "lazy = ('numba', 'labels.radio.solver', 'scipy.sparse')\n"
+        "loaded = sorted(m for m in lazy if m in sys.modules)\n"
         "assert not loaded, loaded\n"
     )
