@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 import os
+import shutil
 import textwrap
+from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:  # Windows: each xdist worker builds its own copy of a shared fixture
+    fcntl = None
 
 # One OpenMP thread for torch (read when torch is imported, later than this) and for the
 # commands the tests start: the training tests' models are tiny, and with a second process
@@ -61,15 +68,44 @@ def tiny_labelled_dataset(out, sbr_rays: int, **overrides):
 SHARED_FRAMES = 6
 
 
+def built_once_per_run(tmp_path_factory, name: str, build) -> Path:
+    """``build(folder)`` once per test run, and its ``folder``.
+
+    Under pytest-xdist every worker process has its own session, so a session fixture would be
+    built once per worker: the first worker to ask builds it in the run's temporary folder,
+    which all workers share, while the others wait on a file lock, and then every worker reads
+    the same files (the xdist documentation's recipe). Without xdist (or without ``fcntl``)
+    this is a plain build in a fresh temporary folder."""
+    if "PYTEST_XDIST_WORKER" not in os.environ or fcntl is None:
+        folder = tmp_path_factory.mktemp(name)
+        build(folder)
+        return folder
+    root = tmp_path_factory.getbasetemp().parent  # this run's folder, above each worker's
+    folder, done = root / name, root / f"{name}.done"
+    with open(root / f"{name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not done.exists():
+            shutil.rmtree(folder, ignore_errors=True)  # a build that failed in another worker
+            folder.mkdir()
+            build(folder)
+            done.touch()
+    return folder
+
+
 @pytest.fixture(scope="session")
 def shared_labelled(tmp_path_factory):
     """One tiny labelled dataset for every module that only reads it (loader, batches,
-    training): 3 sequences of :data:`SHARED_FRAMES` frames, 32 px float16 depth, shards of 4
-    samples (so sequences cross shard boundaries). Tests that damage it work on a copy."""
-    return tiny_labelled_dataset(
-        tmp_path_factory.mktemp("shared") / "ds", 2000,
-        sequences={"scenes": 3, "frames": SHARED_FRAMES, "test_fraction": 0.34},
-        render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
+    training, exit codes), built once per run (:func:`built_once_per_run`): 3 sequences of
+    :data:`SHARED_FRAMES` frames, 32 px float16 depth, shards of 4 samples (so sequences cross
+    shard boundaries). Tests that damage it work on a copy."""
+
+    def build(folder):
+        tiny_labelled_dataset(
+            folder / "ds", 2000,
+            sequences={"scenes": 3, "frames": SHARED_FRAMES, "test_fraction": 0.34},
+            render={"resolution": 32, "dtype": "float16"}, storage={"samples_per_shard": 4})  # fmt: skip
+
+    return built_once_per_run(tmp_path_factory, "shared", build) / "ds"
 
 
 @pytest.fixture

@@ -26,6 +26,9 @@ from warehouse_gen.geometry import scene_kinds, scene_to_mesh
 from warehouse_gen.loader import WhgenDataset
 from warehouse_gen.scene import KINDS, MATERIAL_NAMES
 
+#: Its module fixture labels a dataset: with `-n N --dist loadgroup` one worker runs this module.
+pytestmark = pytest.mark.xdist_group("export_preview")
+
 ROUNDTRIP_AGREEMENT = 0.99
 DEPTH_TOL_M = 6.0 / 1024  # float16 storage of height / room height
 MIN_COLOURS = 50

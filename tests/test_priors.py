@@ -18,6 +18,9 @@ from warehouse_gen.train.priors import (
 
 from .conftest import tiny_labelled_dataset
 
+#: Its module fixture labels a dataset: with `-n N --dist loadgroup` one worker runs this module.
+pytestmark = pytest.mark.xdist_group("priors")
+
 
 def test_position_prior_skips_invalid_cells_by_hand():
     y = np.array([[[0.2, 0.4]], [[0.6, 0.9]], [[1.0, 0.1]]])  # 3 maps of 1 x 2

@@ -18,6 +18,9 @@ from warehouse_gen.scene import KINDS
 from warehouse_gen.store import config_digest, read_draws, read_manifest, verify_dataset
 from warehouse_gen.train.channels import HEAT_LENGTH_M, channel_context, scene_channels
 
+#: Its module fixture labels a dataset: with `-n N --dist loadgroup` one worker runs this module.
+pytestmark = pytest.mark.xdist_group("scene_draws")
+
 #: A drawn point's floor distance to a rack or pallet may fall short of the clearance by this
 #: much (float32 box corners) [m].
 FREE_TOL_M = 1e-4
