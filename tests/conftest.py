@@ -74,15 +74,19 @@ def built_once_per_run(tmp_path_factory, name: str, build) -> Path:
     Under pytest-xdist every worker process has its own session, so a session fixture would be
     built once per worker: the first worker to ask builds it in the run's temporary folder,
     which all workers share, while the others wait on a file lock, and then every worker reads
-    the same files (the xdist documentation's recipe). Without xdist (or without ``fcntl``)
-    this is a plain build in a fresh temporary folder."""
-    if "PYTEST_XDIST_WORKER" not in os.environ or fcntl is None:
+    the same files (the xdist documentation's recipe). The names carry xdist's id of the run,
+    so a folder left by another run (remote workers, whose temporary folders have another
+    parent) is never taken for this one's. Without xdist (or without ``fcntl``) this is a plain
+    build in a fresh temporary folder."""
+    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if run_id is None or fcntl is None:
         folder = tmp_path_factory.mktemp(name)
         build(folder)
         return folder
     root = tmp_path_factory.getbasetemp().parent  # this run's folder, above each worker's
-    folder, done = root / name, root / f"{name}.done"
-    with open(root / f"{name}.lock", "w") as lock:
+    tag = f"{name}-{run_id}"
+    folder, done = root / tag, root / f"{tag}.done"
+    with open(root / f"{tag}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
         if not done.exists():
             shutil.rmtree(folder, ignore_errors=True)  # a build that failed in another worker

@@ -23,7 +23,8 @@ from warehouse_gen.store import read_manifest
 
 from .conftest import assert_handled, files_of
 
-#: Its module fixture labels a dataset: with `-n N --dist loadgroup` one worker runs this module.
+#: Its module fixture copies a labelled dataset and trains a checkpoint: with `-n N --dist
+#: loadgroup` one worker runs this module.
 pytestmark = pytest.mark.xdist_group("exit_codes")
 
 #: The page with the exit-code table (the README links to it).
