@@ -4,9 +4,9 @@ Scale (default ``--scale 2``, 49 minutes on 2 quiet cores with the multipath lab
 maps; stage 1 on 40 sequences x 100 frames (4 000 frames, 9:1 split by sequence), window 4, 8
 epochs; stage 2 on 500 independent scenes (9:1) labelled with the corner transmitter,
 fine-tuned from stage 1 for 24 epochs; few-shot transfer with 50 labelled samples, 60 epochs,
-with and without pre-training, for radio, illumination and temperature; the paper's out-of-distribution test: the stage-2
-models scored on 100 other scenes with every rack in areas 1 and 4 removed (``mapvit-ood``, 90
-of them scored). Adam, lr 1e-3, MSE, batch 16, as in the paper (which trains 50-100 epochs on
+with and without pre-training, for radio, illumination and temperature; the paper's
+out-of-distribution test: the stage-2 models scored on 100 other scenes with every rack in
+areas 1 and 4 removed (``mapvit-ood``, 90 of them scored). Adam, lr 1e-3, MSE, batch 16, as in the paper (which trains 50-100 epochs on
 10k / 1k maps of 128 px).
 
 Every table also scores two baselines that need no geometry
