@@ -291,3 +291,36 @@ def test_photon_patches_have_equal_areas():
     assert len(counts) == g * g and g > 1
     assert np.allclose(counts / counts.mean(), 1, atol=0.05)
     assert np.allclose(pm.patch_area_m2.sum(), 17.5)
+
+
+def test_radiance_table_is_the_cumulative_radiance_and_ends_deposits():
+    """Row k of the table is Phi / (pi A) of the photons that arrived after <= k surfaces
+    (Jensen's fixed-patch density estimate), with the channel columns' moments divided alike
+    and the shortest length the minimum over those depths; built in place, after which the
+    map refuses more photons."""
+    tri = np.array([[[0.0, 0, 0], [7.0, 0, 0], [1.0, 5.0, 0]], [[0.0, 0, 1], [1, 0, 1], [0, 1, 1]]])
+    pm = PhotonMap(tri, 3, channel=True)
+    rng = np.random.default_rng(4)
+    pm.photons[..., :3] = rng.random(pm.photons[..., :3].shape)
+    pm.photons[..., 3] = np.where(rng.random(pm.photons.shape[:2]) < 0.3, np.inf,
+                                  rng.random(pm.photons.shape[:2]) * 50)  # fmt: skip
+    photons = pm.photons.copy()
+    other = pm.empty_like()
+    other.photons[1, 0, :] = (1.0, 2.0, 3.0, 0.5)
+    pm.add(other)
+    photons[1, 0, :3] += (1.0, 2.0, 3.0)
+    photons[1, 0, 3] = min(photons[1, 0, 3], 0.5)
+    area = np.pi * np.repeat(pm.patch_area_m2, 2)
+    table = pm.radiance_table(1)
+    assert table.shape == (2, 2 * pm.n_patches, 4)
+    for k in range(2):
+        assert np.allclose(table[k, :, :3], photons[: k + 1, :, :3].sum(0) / area[:, None],
+                           rtol=1e-12)  # fmt: skip
+        assert np.array_equal(table[k, :, 3], photons[: k + 1, :, 3].min(0))
+    assert pm.radiance(np.array([0, 3]), 2) == pytest.approx(
+        photons[:, [0, 3], 0].sum(0) / area[[0, 3]], rel=1e-12
+    )
+    with pytest.raises(RuntimeError, match="radiance table"):
+        pm.deposit(0, np.array([0]), np.array([1.0]))
+    with pytest.raises(RuntimeError, match="radiance table"):
+        pm.add(other)

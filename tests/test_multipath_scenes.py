@@ -220,3 +220,30 @@ def test_max_depth_counts_both_faces_of_a_crossed_solid(room):
 
 def test_opaque_materials_reflect_but_never_transmit():
     assert opaque_ids(NAMES, F_HZ) == [1]
+
+
+def test_local_mean_pools_only_alike_cover_and_stacked_maps_as_single_ones():
+    """The local mean is sum(values) / sum(weights) over the (2 r + 1)^2 neighbours with the
+    same upward clearance (an aisle with an aisle, not with the cells under goods), and ``k``
+    maps pooled at once equal each pooled alone."""
+    from labels.radio.local_mean import local_mean, pool_mask
+
+    shape = (6, 7)
+    clearance = np.full(shape, np.inf)
+    clearance[:, 4:] = 1.0  # cells under cover on the right
+    clearance[0, 0] = np.nan  # not a receiver
+    values = np.arange(42.0).reshape(shape)
+    weights = np.where(np.isnan(clearance), 0.0, 2.0)
+    out = local_mean(values.ravel(), weights.ravel(), clearance.ravel(), shape, 1).reshape(shape)
+    # cell (2, 2): its 3 x 3 neighbours, all open, each of weight 2
+    assert out[2, 2] == pytest.approx(values[1:4, 1:4].sum() / 18)
+    # cell (2, 4), under cover: only the covered columns 4-5 of rows 1-3
+    assert out[2, 4] == pytest.approx(values[1:4, 4:6].sum() / 12)
+    # cell (1, 1): (0, 0) is not a receiver and does not pool
+    assert out[1, 1] == pytest.approx((values[0:3, 0:3].sum() - values[0, 0]) / 16)
+    assert out[0, 0] == 0.0
+    stacked = np.stack([values.ravel(), 3 * values.ravel() + 1])
+    mask = pool_mask(clearance.ravel(), shape, 1)
+    both = local_mean(stacked, weights.ravel(), clearance.ravel(), shape, 1, mask)
+    for row, v in zip(both, stacked):
+        assert np.array_equal(row, local_mean(v, weights.ravel(), clearance.ravel(), shape, 1))

@@ -54,34 +54,50 @@ def pool_mask(clearance_m, shape, radius: int):
     return out
 
 
-def local_mean(values, weights, clearance_m, shape, radius: int) -> np.ndarray:
-    """``sum(values) / sum(weights)`` over each cell's pooled neighbours (``(ny * nx,)`` each).
+def local_mean(values, weights, clearance_m, shape, radius: int, mask=None) -> np.ndarray:
+    """``sum(values) / sum(weights)`` over each cell's pooled neighbours.
 
     For the receiver slab ``values`` are deposited powers and ``weights`` the free volumes (a
     larger volume of the same track-length estimator); for the gather ``values`` are
     estimates and ``weights`` 1 on valid cells. Cells of zero weight stay 0.
+
+    Parameters
+    ----------
+    values : (ny * nx,) or (k, ny * nx) float, one map or ``k`` maps pooled alike
+    weights : (ny * nx,) float
+    clearance_m, shape, radius : see :func:`pool_mask`
+    mask : the :func:`pool_mask` of ``clearance_m``, if already computed (it costs more than
+        pooling one map)
+
+    Returns
+    -------
+    (ny * nx,) or (k, ny * nx) float64, as ``values``
     """
-    v = np.asarray(values, dtype=np.float64).reshape(shape)
+    v = np.asarray(values, dtype=np.float64)
+    lead = v.shape[:-1]
+    v = v.reshape(lead + tuple(shape))
     w = np.asarray(weights, dtype=np.float64).reshape(shape)
     if radius <= 0:
         with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(w > 0, v / np.where(w > 0, w, 1.0), 0.0).ravel()
-    num = np.zeros(shape)
+            out = np.where(w > 0, v / np.where(w > 0, w, 1.0), 0.0)
+        return out.reshape(lead + (-1,))
+    num = np.zeros(v.shape)
     den = np.zeros(shape)
-    for (dy, dx), ok in pool_mask(clearance_m, shape, radius):
+    for (dy, dx), ok in mask if mask is not None else pool_mask(clearance_m, shape, radius):
         num += np.where(ok, _shift(v, dy, dx, 0.0), 0.0)
         den += np.where(ok, _shift(w, dy, dx, 0.0), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(w > 0, num / np.where(den > 0, den, 1.0), 0.0).ravel()
+        out = np.where(w > 0, num / np.where(den > 0, den, 1.0), 0.0)
+    return out.reshape(lead + (-1,))
 
 
 def _shift(a, dy, dx, fill):
-    """``out[r, c] = a[r + dy, c + dx]`` (``fill`` off the grid)."""
+    """``out[..., r, c] = a[..., r + dy, c + dx]`` (``fill`` off the grid)."""
     out = np.full_like(a, fill)
-    ny, nx = a.shape
+    ny, nx = a.shape[-2:]
     rs = slice(max(0, -dy), min(ny, ny - dy))
     cs = slice(max(0, -dx), min(nx, nx - dx))
     rd = slice(max(0, dy), min(ny, ny + dy))
     cd = slice(max(0, dx), min(nx, nx + dx))
-    out[rs, cs] = a[rd, cd]
+    out[..., rs, cs] = a[..., rd, cd]
     return out

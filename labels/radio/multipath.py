@@ -12,7 +12,7 @@ from labels.electromagnetics import wavelength_m
 from raytrace import GridSpec
 
 from .gather import gather_diffuse
-from .local_mean import local_mean, upward_clearance_m
+from .local_mean import local_mean, pool_mask, upward_clearance_m
 from .parallel import parallel_map
 from .photon_map import PhotonMap
 from .sbr import forward_pass, free_slab_height_m, random_rotation
@@ -46,28 +46,30 @@ def multipath_gain(scene, tx, grid: GridSpec, config, surfaces, rng, rx, valid, 
     rotation = random_rotation(rng)
     streams = rng.spawn(MC_CHUNKS + 1)
     free = free_slab_height_m(caster, grid, config.rx_height_m, valid)
-    chunk_maps = [photons.empty_like() for _ in range(MC_CHUNKS)]
+    # chunk 0 fills ``photons`` itself, the others their own maps, added in order after
+    chunk_maps = [photons] + [photons.empty_like() for _ in range(MC_CHUNKS - 1)]
 
     def trace(c):
         return forward_pass(caster, tx, grid, config, surfaces, chunk_maps[c], streams[c],
                             free, rotation, c, MC_CHUNKS)  # fmt: skip
 
     slabs = parallel_map(trace, range(MC_CHUNKS), threads)
-    for m in chunk_maps:
+    for m in chunk_maps[1:]:
         photons.add(m)
     power = np.sum([s.power for s in slabs], axis=0)
     radius = pool_radius_cells(config.local_mean_m, grid.cell_size_m)
     clearance = upward_clearance_m(caster, rx, valid) if radius else None
+    mask = pool_mask(clearance, grid.shape, radius) if radius else None
     scale = wavelength_m(config.frequency_hz) ** 2 / (4.0 * np.pi)
     volume = grid.cell_size_m**2 * free
 
     def pooled(values, weights):
-        return local_mean(values, weights, clearance, grid.shape, radius)
+        return local_mean(values, weights, clearance, grid.shape, radius, mask)
 
     specular = scale * pooled(power, volume)
     if channel is not None:
         moments = np.sum([s.moments for s in slabs], axis=0)
-        channel.add_moments([scale * pooled(col, volume) for col in moments.T],
+        channel.add_moments(scale * pooled(moments.T, volume),
                             np.min([s.earliest_m for s in slabs], axis=0))  # fmt: skip
     if surfaces.scattering.any():
         idx = np.flatnonzero(valid)
@@ -81,5 +83,5 @@ def multipath_gain(scene, tx, grid: GridSpec, config, surfaces, rng, rx, valid, 
             full[:, idx] = moments.T
             first = np.full(n, np.inf)
             first[idx] = earliest
-            channel.add_moments([pooled(row, ones) for row in full], first)
+            channel.add_moments(pooled(full, ones), first)
     return specular, diffuse

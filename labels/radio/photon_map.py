@@ -40,7 +40,8 @@ class PhotonMap:
 
     Attributes
     ----------
-    photons : (max(max_depth, 1), 2 n_patches, 4 or 1) float64, see :data:`FLUX`
+    photons : (max(max_depth, 1), 2 n_patches, 4 or 1) float64, see :data:`FLUX`; after
+        :meth:`radiance_table`, that table (built in place: the map is then read-only)
     """
 
     def __init__(self, triangles, max_depth: int, channel: bool = False):
@@ -59,7 +60,7 @@ class PhotonMap:
         self.photons = self._empty(
             (max(self.max_depth, 1), 2 * self.n_patches, 4 if channel else 1)
         )
-        self._cumulative = None
+        self._is_table = False
 
     @staticmethod
     def _empty(shape) -> np.ndarray:
@@ -72,26 +73,22 @@ class PhotonMap:
     def channel(self) -> bool:
         return self.photons.shape[2] > SHORTEST
 
-    @property
-    def flux(self) -> np.ndarray:
-        """(depths, 2 n_patches) view: the power scattered diffusely per patch side and depth."""
-        return self.photons[..., FLUX]
-
     def empty_like(self) -> PhotonMap:
         """A map of the same patches with no photons (for one chunk of rays)."""
         other = object.__new__(PhotonMap)
         other.__dict__.update(self.__dict__)
         other.photons = self._empty(self.photons.shape)
-        other._cumulative = None
+        other._is_table = False
         return other
 
     def add(self, other: PhotonMap) -> None:
         """Add the photons of ``other`` (same patches)."""
-        self.photons[..., :SHORTEST] += other.photons[..., :SHORTEST]
+        self.writable()
         if self.channel:
-            np.minimum(self.photons[..., SHORTEST], other.photons[..., SHORTEST],
-                       out=self.photons[..., SHORTEST])  # fmt: skip
-        self.touched()
+            shortest = np.minimum(self.photons[..., SHORTEST], other.photons[..., SHORTEST])
+        self.photons += other.photons  # whole rows: a strided sum of three columns is slower
+        if self.channel:
+            self.photons[..., SHORTEST] = shortest
 
     def patch_side(self, triangle, u, v, back) -> np.ndarray:
         """Index of the patch side hit at barycentric ``(u, v)`` of ``triangle``; ``back`` where
@@ -115,29 +112,38 @@ class PhotonMap:
     def deposit(self, depth, patch_side, power) -> None:
         """Add diffusely scattered ``power`` at ``patch_side``, arrived after ``depth`` surfaces
         (all the same depth). The compiled forward loop adds to :attr:`photons` directly."""
+        self.writable()
         if len(patch_side):
             self.photons[depth, :, FLUX] += np.bincount(patch_side, weights=power,
                                                         minlength=self.photons.shape[1])  # fmt: skip
-        self.touched()
 
-    def touched(self) -> None:
-        """Forget the cached radiance after :attr:`photons` changed."""
-        self._cumulative = None
+    def writable(self) -> PhotonMap:
+        """``self``, if photons may still be added (not yet turned into its radiance table)."""
+        if self._is_table:
+            raise RuntimeError("the photon map is already its radiance table: no more photons")
+        return self
 
     def radiance_table(self, max_arrival_depth: int) -> np.ndarray:
         """(max_arrival_depth + 1, 2 n_patches, columns): row ``k`` holds, of the photons that
         arrived after at most ``k`` surfaces, the Lambertian radiance ``Phi / (pi A)`` (per unit
         transmit power; column :data:`FLUX`), with channel sums also radiance x length and x
-        length^2 and the shortest length (the columns of :attr:`photons`)."""
-        if self._cumulative is None:
-            area = np.pi * np.repeat(self.patch_area_m2, 2)[None, :, None]
-            table = np.cumsum(self.photons, axis=0)
-            table[..., :SHORTEST] /= area
+        length^2 and the shortest length (the columns of :attr:`photons`).
+
+        The first call turns :attr:`photons` into the table in place (a second array of the
+        map's size, 80 MB with channel sums on the default warehouse, costs more to allocate
+        and fill than the sums themselves); later deposits are refused."""
+        if not self._is_table:
+            table = self.photons
             if self.channel:
-                table[..., SHORTEST] = np.minimum.accumulate(self.photons[..., SHORTEST], axis=0)
-            self._cumulative = table
+                shortest = np.minimum.accumulate(table[..., SHORTEST], axis=0)
+            for k in range(1, table.shape[0]):  # cumulative over depth, as np.cumsum adds
+                table[k] += table[k - 1]
+            table /= np.pi * np.repeat(self.patch_area_m2, 2)[None, :, None]
+            if self.channel:
+                table[..., SHORTEST] = shortest
+            self._is_table = True
         rows = min(max(max_arrival_depth, 0), self.photons.shape[0] - 1) + 1
-        return self._cumulative[:rows]
+        return self.photons[:rows]
 
     def radiance(self, patch_side, max_arrival_depth: int) -> np.ndarray:
         """Radiance of :meth:`radiance_table` at ``patch_side`` (0 where the depth is negative)."""

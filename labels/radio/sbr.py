@@ -242,10 +242,9 @@ def forward_pass(caster, tx, grid: GridSpec, config, surf: SurfaceTable, photons
             rays.path_m, rays.depth, rays.plane_bounces, rays.counted, rays.diffuse,
             rng.random((4, len(rays))), cast_chord, cast_parallel, args,
             surf.scattering, surf.plane, config.image_order, config.max_depth, ROULETTE_WEIGHT,
-            ROULETTE_SURVIVAL, photons.splits, photons.base, photons.photons, out.origin,
+            ROULETTE_SURVIVAL, photons.splits, photons.base, photons.writable().photons, out.origin,
             out.direction, out.weight, out.launch_weight, out.path_m, out.depth,
             out.plane_bounces, out.counted, out.diffuse,
         )  # fmt: skip
-        photons.touched()
         rays = out.head(k)
     return slab
