@@ -22,7 +22,7 @@ from . import kernels
 from .parallel import parallel_map
 from .photon_map import PhotonMap
 from .sampling import fibonacci_directions
-from .sbr import solid_exits, surface_args
+from .sbr import coefficients
 
 #: Receivers gathered per batch (bounds memory at GATHER_BATCH * gather_rays rays).
 GATHER_BATCH = 4096
@@ -91,19 +91,19 @@ def _gather_batch(caster, surf, photons, radiance, pts, config, rng):
     channel = photons.channel
     moments = np.zeros((m, 6) if channel else (0, 0))
     earliest = np.full(m if channel else 0, np.inf)
-    args = surface_args(surf, config)
     while len(w):
         t, tri, u, v = caster.intersect_local(o, d, barycentric=True)
-        cast_chord, cast_parallel = solid_exits(caster, surf, o, d, t, tri)
+        # rays after max_depth - 1 surfaces read the photon map and end: nothing to meet
+        hits = coefficients(caster, surf, config, o, d, t, tri, depth, config.max_depth - 1)
         nn = len(w)
         out_o, out_d = np.empty((nn, 3), np.float32), np.empty((nn, 3), np.float32)
         out_w, out_owner = np.empty(nn), np.empty(nn, np.int64)
         out_path, out_depth = np.empty(nn), np.empty(nn, np.int64)
         out_first = np.empty(nn, np.int64)
         kk = kernels.gather_step(
-            o, d, t, tri, u, v, w, owner, path, depth, rng.random(nn), cast_chord,
-            cast_parallel, args, surf.scattering, config.max_depth,
-            photons.splits, photons.base, radiance, acc, first, first_d, moments, earliest, out_o, out_d, out_w, out_owner, out_path, out_depth, out_first,
+            o, d, t, tri, u, v, w, owner, path, depth, rng.random(nn), hits.point, hits.side,
+            hits.reflected, hits.transmitted, hits.chord, surf.normal, surf.material,
+            surf.solid, surf.scattering, config.max_depth, photons.splits, photons.base, radiance, acc, first, first_d, moments, earliest, out_o, out_d, out_w, out_owner, out_path, out_depth, out_first,
         )  # fmt: skip
         o, d, w, owner = out_o[:kk], out_d[:kk], out_w[:kk], out_owner[:kk]
         path, depth, first = out_path[:kk], out_depth[:kk], out_first[:kk]

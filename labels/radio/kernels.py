@@ -2,7 +2,8 @@
 
 The kernels do, one batch of rays at a time, what :mod:`labels.radio.interactions` states as
 vectorised formulas (the tests compare the two): :func:`hit_coefficients` computes what each
-ray meets, :func:`forward_step` and :func:`gather_step` deposit and branch, and
+ray meets, into arrays that :func:`forward_step` and :func:`gather_step` read to deposit and
+branch, and
 :func:`slab_tally` scores the receiver slab. Array-at-a-time numpy spends more time on the
 temporaries of these few dozen operations per ray than Embree spends casting the ray; a
 compiled loop does not. Random numbers come in as arrays drawn from the caller's
@@ -11,7 +12,8 @@ compiled loop does not. Random numbers come in as arrays drawn from the caller's
 Conventions: rays in the caster's local float32 frame; table arrays as in
 :class:`labels.radio.surfaces.SurfaceTable`. Helpers called per ray take at most a couple of
 arrays: with a dozen, numba reference-counts and zeroes them on every call, which cost more
-than the arithmetic.
+than the arithmetic. The same holds for a tuple of arrays unpacked inside a loop, and for
+arrays handed to a helper inlined into it: unpack once, before the loop.
 """
 
 from __future__ import annotations
@@ -89,84 +91,78 @@ def _exit_along(dk, pk, lo, hi):
     return 1e30
 
 
-_inline = numba.njit(**JIT_OPTIONS, inline="always")
-
-
-@_inline
-def interact(i, o, d, t, tr, depth, cast_chord, cast_parallel, surfaces):
-    """What ray ``i`` meets at its hit on triangle ``tr`` (>= 0), after ``depth`` surfaces.
+@_jit
+def hit_coefficients(o, d, t, tri, depth, depth_limit, cast_chord, cast_parallel, surfaces, point,
+                     side, r_pow, t_pow, chord, back):  # fmt: skip
+    """What each ray ``i`` that hit (``tri[i] >= 0``) after ``depth[i] < depth_limit``
+    surfaces meets there, written to the arrays (the other rows are left as they are).
 
     ``surfaces`` is the tuple of :func:`labels.radio.sbr.surface_args` (normals, materials,
     solids, sheet thicknesses, opaque flags, permittivities, reflection and slab tables,
-    wavenumber, box bounds, box flags, transmission on, max_depth). Returns the hit point
-    ``(px, py, pz)``, the unit normal on the side the ray came from ``(sx, sy, sz)``, the
-    unpolarised |R|^2 and |T|^2 (P.2040 slab, :func:`slab_power_tabulated`; half-space Fresnel,
-    tabulated, for opaque materials), the chord from a solid's entry to its exit (box solids
-    from their bounds, others from ``cast_chord``; 0: none) and whether the ray came from
-    behind the triangle. Inlined into the loops that use it (no call, no array traffic).
+    wavenumber, box bounds, box flags, transmission on, max_depth). Writes the hit point
+    ``point`` (float64, local frame), the unit normal on the side the ray came from ``side``,
+    the unpolarised |R|^2 ``r_pow`` and |T|^2 ``t_pow`` (P.2040 slab,
+    :func:`slab_power_tabulated`; half-space Fresnel, tabulated, for opaque materials), the
+    chord from a solid's entry to its exit ``chord`` (box solids from their bounds, others from
+    ``cast_chord``; 0: none) and whether the ray came from behind the triangle ``back``.
+
+    The one home of the per-hit physics; :func:`forward_step` and :func:`gather_step` read its
+    arrays. ``surfaces`` is unpacked once, outside the loop: unpacked per ray (or passed per
+    ray to an inlined helper), numba reference-counts its dozen arrays on every ray, which took
+    more than half of the time (93 against 222 ns per ray on the default warehouse).
     """
     (normal, material, solid, sheet_thickness, opaque, eta, reflection, slab_table, wavenumber,
      box_lo, box_hi, is_box, transmission, max_depth) = surfaces  # fmt: skip
-    dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
-    nx, ny, nz = normal[tr, 0], normal[tr, 1], normal[tr, 2]
-    dn = dx * nx + dy * ny + dz * nz
-    bk = dn > 0
-    sgn = -1.0 if bk else 1.0
-    cos_i = abs(dn)
-    px = o[i, 0] + t[i] * dx
-    py = o[i, 1] + t[i] * dy
-    pz = o[i, 2] + t[i] * dz
-    m = material[tr]
-    s = solid[tr]
-    rp = 0.0
-    tp = 0.0
-    ch = 0.0
-    if opaque[m]:
-        rp = reflection[m, int(min(cos_i, 1.0) * (reflection.shape[1] - 1) + 0.5)]
-    elif s < 0:
-        rp, tp = slab_power_tabulated(slab_table, m, sheet_thickness[tr], cos_i, wavenumber)
-    elif not bk:
-        par = False
-        ok = True
-        if is_box[s]:
-            ex = _exit_along(dx, px, box_lo[s, 0], box_hi[s, 0])
-            ey = _exit_along(dy, py, box_lo[s, 1], box_hi[s, 1])
-            ez = _exit_along(dz, pz, box_lo[s, 2], box_hi[s, 2])
-            if ex <= ey and ex <= ez:
-                ch, par = ex, abs(nx) > PARALLEL
-            elif ey <= ez:
-                ch, par = ey, abs(ny) > PARALLEL
-            else:
-                ch, par = ez, abs(nz) > PARALLEL
-            ch = max(ch, 0.0)
-        else:
-            ch = cast_chord[i]
-            par = cast_parallel[i]
-            ok = ch >= 0
-        if ok:
-            cos_t = math.sqrt(max(1.0 - (1.0 - cos_i * cos_i) / max(eta[m].real, 1.0), 0.0))
-            thick = ch * (cos_i if par else cos_t)
-            rp, tp = slab_power_tabulated(slab_table, m, max(thick, 1e-6), cos_i, wavenumber)
-        else:
-            ch = 0.0
-    if not transmission or (s >= 0 and max_depth - depth < 2):
-        tp = 0.0  # (a solid is left through a second surface)
-    return px, py, pz, sgn * nx, sgn * ny, sgn * nz, rp, tp, ch, bk
-
-
-@_jit
-def hit_coefficients(o, d, t, tri, depth, cast_chord, cast_parallel, surfaces, point, side,
-                     r_pow, t_pow, chord, back):  # fmt: skip
-    """:func:`interact` for every ray that hit (``tri >= 0``), written to ``point``, ``side``,
-    ``r_pow``, ``t_pow``, ``chord`` and ``back`` (the others' left as they are)."""
     for i in range(len(tri)):
         tr = tri[i]
-        if tr < 0:
+        if tr < 0 or depth[i] >= depth_limit:
             continue
-        px, py, pz, sx, sy, sz, rp, tp, ch, bk = interact(i, o, d, t, tr, depth[i], cast_chord,
-                                                          cast_parallel, surfaces)  # fmt: skip
+        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
+        nx, ny, nz = normal[tr, 0], normal[tr, 1], normal[tr, 2]
+        dn = dx * nx + dy * ny + dz * nz
+        bk = dn > 0
+        sgn = -1.0 if bk else 1.0
+        cos_i = abs(dn)
+        px = o[i, 0] + t[i] * dx
+        py = o[i, 1] + t[i] * dy
+        pz = o[i, 2] + t[i] * dz
+        m = material[tr]
+        s = solid[tr]
+        rp = 0.0
+        tp = 0.0
+        ch = 0.0
+        if opaque[m]:
+            rp = reflection[m, int(min(cos_i, 1.0) * (reflection.shape[1] - 1) + 0.5)]
+        elif s < 0:
+            rp, tp = slab_power_tabulated(slab_table, m, sheet_thickness[tr], cos_i, wavenumber)
+        elif not bk:
+            par = False
+            ok = True
+            if is_box[s]:
+                ex = _exit_along(dx, px, box_lo[s, 0], box_hi[s, 0])
+                ey = _exit_along(dy, py, box_lo[s, 1], box_hi[s, 1])
+                ez = _exit_along(dz, pz, box_lo[s, 2], box_hi[s, 2])
+                if ex <= ey and ex <= ez:
+                    ch, par = ex, abs(nx) > PARALLEL
+                elif ey <= ez:
+                    ch, par = ey, abs(ny) > PARALLEL
+                else:
+                    ch, par = ez, abs(nz) > PARALLEL
+                ch = max(ch, 0.0)
+            else:
+                ch = cast_chord[i]
+                par = cast_parallel[i]
+                ok = ch >= 0
+            if ok:
+                cos_t = math.sqrt(max(1.0 - (1.0 - cos_i * cos_i) / max(eta[m].real, 1.0), 0.0))
+                thick = ch * (cos_i if par else cos_t)
+                rp, tp = slab_power_tabulated(slab_table, m, max(thick, 1e-6), cos_i, wavenumber)
+            else:
+                ch = 0.0
+        if not transmission or (s >= 0 and max_depth - depth[i] < 2):
+            tp = 0.0  # (a solid is left through a second surface)
         point[i, 0], point[i, 1], point[i, 2] = px, py, pz
-        side[i, 0], side[i, 1], side[i, 2] = sx, sy, sz
+        side[i, 0], side[i, 1], side[i, 2] = sgn * nx, sgn * ny, sgn * nz
         r_pow[i] = rp
         t_pow[i] = tp
         chord[i] = ch
@@ -201,11 +197,11 @@ def add_moments(moments, earliest, j, p, length, ca, sa, el):
 @_jit
 def forward_step(
     o, d, t, tri, u, v, w, launch_w, path, depth, plane_b, counted, diffuse, rand,
-    cast_chord, cast_parallel, surfaces, scattering, plane, image_order,
+    point, side, r_pow, t_pow, chord, back, material, solid, scattering, plane, image_order,
     max_depth, roulette_weight, roulette_survival, splits, base, photons, out_o, out_d, out_w, out_lw, out_path, out_depth, out_plane, out_counted, out_diffuse,
 ):  # fmt: skip
-    """One forward interaction per ray (:func:`interact`): photon deposit of the diffuse share,
-    branch, roulette.
+    """One forward interaction per ray (what it meets: the arrays of :func:`hit_coefficients`,
+    ``point`` to ``back``): photon deposit of the diffuse share, branch, roulette.
 
     ``rand`` is ``(4, n)`` uniform: roulette, branch, two for a diffuse direction. Rays that
     hit nothing or have met ``max_depth`` surfaces end. ``photons`` is the photon map's
@@ -216,13 +212,13 @@ def forward_step(
     """
     k = 0
     channel = photons.shape[2] > 3
-    material, solid = surfaces[1], surfaces[2]
     for i in range(len(tri)):
         tr = tri[i]
         if tr < 0 or depth[i] >= max_depth:
             continue
-        px, py, pz, sx, sy, sz, rp, tp, ch, bk = interact(i, o, d, t, tr, depth[i], cast_chord,
-                                                          cast_parallel, surfaces)  # fmt: skip
+        px, py, pz = point[i, 0], point[i, 1], point[i, 2]
+        sx, sy, sz = side[i, 0], side[i, 1], side[i, 2]
+        rp, tp, ch, bk = r_pow[i], t_pow[i], chord[i], back[i]
         s2 = scattering[material[tr]] ** 2
         spec = (1.0 - s2) * rp
         diff = s2 * rp
@@ -284,11 +280,12 @@ def forward_step(
 
 @_jit
 def gather_step(
-    o, d, t, tri, u, v, w, owner, path, depth, rand, cast_chord, cast_parallel, surfaces,
-    scattering, max_depth, splits, base, radiance, acc, first, first_d, moments, earliest,
-    out_o, out_d, out_w, out_owner, out_path, out_depth, out_first,
+    o, d, t, tri, u, v, w, owner, path, depth, rand, point, side, r_pow, t_pow, chord, normal,
+    material, solid, scattering, max_depth, splits, base, radiance, acc, first, first_d,
+    moments, earliest, out_o, out_d, out_w, out_owner, out_path, out_depth, out_first,
 ):  # fmt: skip
-    """One gather interaction per ray: read the patch's
+    """One gather interaction per ray (what it meets: the arrays of :func:`hit_coefficients`,
+    computed where ``depth < max_depth - 1``, ``point`` to ``chord``): read the patch's
     diffuse radiance (photons that left room for this path, ``radiance[max_depth - 1 -
     depth, patch, 0]``, the photon map's radiance table) into ``acc[owner]``; go on specularly or through with probability equal to the
     power kept (weight unchanged); rays that hit nothing end. ``rand`` is ``(n,)``. Returns
@@ -302,7 +299,6 @@ def gather_step(
     k = 0
     n_rad = radiance.shape[0]
     channel = moments.shape[0] > 0 and radiance.shape[2] > 3
-    normal, material, solid = surfaces[0], surfaces[1], surfaces[2]
     for i in range(len(tri)):
         tr = tri[i]
         if tr < 0:
@@ -332,8 +328,9 @@ def gather_step(
                     earliest[j] = e
         if room <= 0:
             continue
-        px, py, pz, sx, sy, sz, rp, tp, ch, bk = interact(i, o, d, t, tr, depth[i], cast_chord,
-                                                          cast_parallel, surfaces)  # fmt: skip
+        px, py, pz = point[i, 0], point[i, 1], point[i, 2]
+        sx, sy, sz = side[i, 0], side[i, 1], side[i, 2]
+        rp, tp, ch = r_pow[i], t_pow[i], chord[i]
         spec = (1.0 - scattering[material[tr]] ** 2) * rp
         x = rand[i]
         if x >= spec + tp:

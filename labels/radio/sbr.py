@@ -19,8 +19,9 @@ Two estimators take what the rays carry:
   would scatter diffusely there; the final gather (:mod:`labels.radio.gather`) turns it into
   the power of every path with a diffuse event.
 
-Stages per depth: cast -> score -> exits of non-box solids -> interact (coefficients, photons,
-branch, roulette; one compiled loop, :func:`labels.radio.kernels.forward_step`).
+Stages per depth: cast -> score -> what each ray meets (exits of non-box solids, coefficients:
+:func:`coefficients`) -> photons, branch, roulette (one compiled loop,
+:func:`labels.radio.kernels.forward_step`).
 """
 
 from __future__ import annotations
@@ -183,11 +184,12 @@ def solid_exits(caster, surf: SurfaceTable, origin, direction, t, tri):
 
 @dataclass(eq=False)
 class Hits:
-    """What each ray met (``n`` rays, all hitting), from :func:`kernels.hit_coefficients`.
+    """What each ray met (``n`` rays), from :func:`kernels.hit_coefficients`; rows of rays
+    that hit nothing (or were not asked for) are undefined.
 
     Attributes
     ----------
-    point, side : (n, 3) float32, local frame / unit normal on the side the ray came from
+    point, side : (n, 3) float64, local frame / unit normal on the side the ray came from
     reflected, transmitted : (n,) float64, unpolarised |R|^2 and |T|^2
     chord : (n,) float64, metres from a solid's entry to its exit (0 elsewhere)
     back : (n,) bool, the ray came from behind the triangle's normal
@@ -202,23 +204,26 @@ class Hits:
 
 
 def surface_args(surf: SurfaceTable, config) -> tuple:
-    """The tuple of arrays and numbers :func:`labels.radio.kernels.interact` reads."""
+    """The tuple of arrays and numbers :func:`labels.radio.kernels.hit_coefficients` reads."""
     return (surf.normal, surf.material, surf.solid, surf.sheet_thickness_m, surf.opaque,
             surf.eta, surf.reflection_table, surf.slab_table,
             2 * np.pi / wavelength_m(surf.frequency_hz), surf.box_lo, surf.box_hi, surf.is_box,
             bool(config.transmission), int(config.max_depth))  # fmt: skip
 
 
-def coefficients(caster, surf: SurfaceTable, config, origin, direction, t, tri, depth) -> Hits:
-    """Coefficients at every hit as arrays (the compiled loops compute them in place; this is
-    for inspection and tests): non-box solids' exits by cast, the rest in the kernel."""
+def coefficients(caster, surf: SurfaceTable, config, origin, direction, t, tri, depth,
+                 depth_limit=None) -> Hits:  # fmt: skip
+    """What every ray that hit after fewer than ``depth_limit`` surfaces (default: any)
+    meets: non-box solids' exits by cast, the rest in the compiled kernel. The forward and
+    gather loops branch on these arrays; tests compare them with the vectorised formulas."""
     n = len(tri)
     cast_chord, cast_parallel = solid_exits(caster, surf, origin, direction, t, tri)
-    out = Hits(np.empty((n, 3), np.float32), np.empty((n, 3), np.float32), np.empty(n),
-               np.empty(n), np.empty(n), np.empty(n, bool))  # fmt: skip
-    kernels.hit_coefficients(origin, direction, t, tri, depth, cast_chord, cast_parallel,
-                             surface_args(surf, config), out.point, out.side, out.reflected,
-                             out.transmitted, out.chord, out.back)  # fmt: skip
+    out = Hits(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n),
+               np.empty(n, bool))  # fmt: skip
+    limit = np.iinfo(np.int64).max if depth_limit is None else int(depth_limit)
+    kernels.hit_coefficients(origin, direction, t, tri, depth, limit, cast_chord,
+                             cast_parallel, surface_args(surf, config), out.point, out.side,
+                             out.reflected, out.transmitted, out.chord, out.back)  # fmt: skip
     return out
 
 
@@ -230,17 +235,18 @@ def forward_pass(caster, tx, grid: GridSpec, config, surf: SurfaceTable, photons
     origin = caster.local_origin_m
     slab = ReceiverSlab(grid, config.rx_height_m, origin, free_height_m, photons.channel)
     rays = launch(tx, config.sbr_rays, origin, rotation, chunk, chunks)
-    args = surface_args(surf, config)
     while len(rays):
         t, tri, u, v = caster.intersect_local(rays.origin, rays.direction, barycentric=True)
         slab.add(rays.origin, rays.direction, t, tri, rays.weight, rays.path_m,
                  rays.counted & ~rays.diffuse)  # fmt: skip
-        cast_chord, cast_parallel = solid_exits(caster, surf, rays.origin, rays.direction, t, tri)
+        hits = coefficients(caster, surf, config, rays.origin, rays.direction, t, tri,
+                            rays.depth, config.max_depth)  # fmt: skip
         out = Rays.empty(len(rays))
         k = kernels.forward_step(
             rays.origin, rays.direction, t, tri, u, v, rays.weight, rays.launch_weight,
             rays.path_m, rays.depth, rays.plane_bounces, rays.counted, rays.diffuse,
-            rng.random((4, len(rays))), cast_chord, cast_parallel, args,
+            rng.random((4, len(rays))), hits.point, hits.side, hits.reflected,
+            hits.transmitted, hits.chord, hits.back, surf.material, surf.solid,
             surf.scattering, surf.plane, config.image_order, config.max_depth, ROULETTE_WEIGHT,
             ROULETTE_SURVIVAL, photons.splits, photons.base, photons.writable().photons, out.origin,
             out.direction, out.weight, out.launch_weight, out.path_m, out.depth,
