@@ -5,8 +5,9 @@ model, recording every ray batch the labeller hands to Embree (first hits, local
 occlusion queries); then casts exactly those batches again with the bare embreex calls on the
 same scene. ``throughput ratio`` = raw Embree time / labeller time = (rays per second inside
 the labeller) / (raw embreex rays per second); 1.0 would mean zero work outside Embree. Also
-prints the time of each stage, the time without the channel maps (``channel=False``,
-interleaved with the default runs), the map time on 2 threads (the same map: threads only run its
+prints the time of each stage, the time without the channel maps (``channel=False``, in
+pairs with the default runs, ABBA order; the cost is the median over the pairs of the pair's
+ratio, with the range), the map time on 2 threads (the same map: threads only run its
 Monte-Carlo chunks in parallel), the Monte-Carlo noise between two seeds over the valid cells
 without line of sight (median and 95th percentile of |difference|), and the cost of the
 Monte-Carlo part against the rest. Timings on shared machines are noisy: compare the ratios
@@ -110,15 +111,20 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
     label_radio(scene, tx, grid, config)  # warm-up (Embree build, compiled loops, caches)
     plain = dataclasses.replace(config, channel=False)
     wall, wall_plain = [], []
-    for _ in range(repeat):  # interleaved, so load changes hit both alike
-        t0 = time.perf_counter()
-        label_radio(scene, tx, grid, plain, rng=np.random.default_rng(1))
-        wall_plain.append(time.perf_counter() - t0)
-        times.clear()
-        t0 = time.perf_counter()
-        m = label_radio(scene, tx, grid, config, rng=np.random.default_rng(1))
-        wall.append(time.perf_counter() - t0)
-    stages = dict(times)
+    for r in range(repeat):
+        # pairs, each in the order of the one before reversed (ABBA): this machine's speed
+        # drifts by up to 2x within minutes, and a pair's two maps see nearly the same speed
+        for with_channel in (r % 2 == 1, r % 2 == 0):
+            times.clear()
+            t0 = time.perf_counter()
+            if with_channel:
+                m = label_radio(scene, tx, grid, config, rng=np.random.default_rng(1))
+                wall.append(time.perf_counter() - t0)
+                stages, stages_wall = dict(times), wall[-1]  # the last map with channel maps
+            else:
+                label_radio(scene, tx, grid, plain, rng=np.random.default_rng(1))
+                wall_plain.append(time.perf_counter() - t0)
+    pair_cost = np.array(wall) / np.array(wall_plain) - 1.0
     t0 = time.perf_counter()
     label_radio(scene, tx, grid, config, rng=np.random.default_rng(1), threads=2)
     two_threads = time.perf_counter() - t0
@@ -134,9 +140,11 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
         "resolution": resolution,
         "seconds_per_map": float(np.median(wall)),
         "seconds_without_channel": float(np.median(wall_plain)),
-        "channel_cost": float(np.median(wall) / np.median(wall_plain) - 1.0),
+        "channel_cost": float(np.median(pair_cost)),
+        "channel_cost_range": (float(pair_cost.min()), float(pair_cost.max())),
         "seconds_two_threads": two_threads,
         "stages_s": stages,
+        "stages_map_s": stages_wall,
         "rays": rec.rays,
         "labeller_mrays_s": rec.rays / t_label / 1e6,
         "raw_mrays_s": rec.rays / t_raw / 1e6,
@@ -167,11 +175,14 @@ def main():
               f"{r['rays']:<10d} {r['labeller_mrays_s']:12.2f}  {r['raw_mrays_s']:5.2f}  "
               f"{r['throughput_ratio']:5.2f}  {r['nlos_seed_median_db']:.2f} / "
               f"{r['nlos_seed_p95_db']:.2f}  finite={r['finite']}")  # fmt: skip
+        lo, hi = r["channel_cost_range"]
         print(f"     without the channel maps {r['seconds_without_channel']:.2f} s/map: the "
-              f"channel maps add {100 * r['channel_cost']:.0f} %")  # fmt: skip
+              f"channel maps add {100 * r['channel_cost']:.0f} % (median of {args.repeat} "
+              f"pairs; range {100 * lo:+.0f} to {100 * hi:+.0f} %)")  # fmt: skip
         total = sum(r["stages_s"].values())
         print("     stages (s, one thread): " + ", ".join(
-            f"{k} {v:.2f}" for k, v in r["stages_s"].items()) + f"; other {r['seconds_per_map'] - total:.2f}")  # fmt: skip
+            f"{k} {v:.2f}" for k, v in r["stages_s"].items()) + f"; other {r['stages_map_s'] - total:.2f} (of one "
+              f"{r['stages_map_s']:.2f} s map)")  # fmt: skip
 
 
 if __name__ == "__main__":
