@@ -158,9 +158,12 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolutions", type=int, nargs="+", default=[128, 256])
-    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=2, help="pairs of maps with and without the "
+                    "channel maps (>= 1)")  # fmt: skip
     ap.add_argument("--sbr-rays", type=int, default=RadioConfig().sbr_rays)
     args = ap.parse_args()
+    if args.repeat < 1:
+        ap.error(f"--repeat must be at least 1, got {args.repeat}")
     config = RadioConfig(sbr_rays=args.sbr_rays)
     times = timed_stages()
     print(f"whgen radio benchmark: default warehouse, corner tx, default model (max_depth "

@@ -313,6 +313,7 @@ def test_radiance_table_is_the_cumulative_radiance_and_ends_deposits():
     area = np.pi * np.repeat(pm.patch_area_m2, 2)
     table = pm.radiance_table(1)
     assert table.shape == (2, 2 * pm.n_patches, 4)
+    assert np.shares_memory(table, pm.photons)  # in place: no second array of the map's size
     for k in range(2):
         assert np.allclose(table[k, :, :3], photons[: k + 1, :, :3].sum(0) / area[:, None],
                            rtol=1e-12)  # fmt: skip
@@ -324,3 +325,5 @@ def test_radiance_table_is_the_cumulative_radiance_and_ends_deposits():
         pm.deposit(0, np.array([0]), np.array([1.0]))
     with pytest.raises(RuntimeError, match="radiance table"):
         pm.add(other)
+    with pytest.raises(RuntimeError, match="radiance table"):
+        other.add(pm)

@@ -122,6 +122,43 @@ def test_a_ray_through_a_box_sees_the_direct_paths_slab():
     assert (hits.reflected[enter] + hits.transmitted[enter] <= 1).all()
 
 
+def test_hit_coefficients_skip_rays_at_the_depth_limit_and_only_those():
+    """The forward loop asks for the coefficients of rays after fewer than max_depth surfaces,
+    the gather for fewer than max_depth - 1 (the others end there): rows at or past the limit
+    are left as they were, the others equal those computed without a limit."""
+    from labels.radio import kernels, sbr
+    from labels.radio.surfaces import surface_table
+
+    scene = floor_scene(boxes=[[[1.0, -2.0, 0.5], [2.2, 2.0, 3.0]]], materials=[2])
+    cfg = RadioConfig()
+    surf = surface_table(scene, F_HZ, None)
+    rng = np.random.default_rng(5)
+    n = 200
+    o = np.tile([0.0, 0.0, 1.7], (n, 1))
+    d = np.column_stack([np.ones(n), rng.uniform(-1, 1, n), rng.uniform(-0.8, 0.5, n)])
+    d = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
+    caster = scene.caster
+    o32 = (o - caster.local_origin_m).astype(np.float32)
+    t, tri = caster.intersect_local(o32, d)
+    depth = rng.integers(0, 5, n)
+    full = sbr.coefficients(caster, surf, cfg, o32, d, t, tri, depth)
+    chord, parallel = sbr.solid_exits(caster, surf, o32, d, t, tri)
+    out = [np.full((n, 3), np.nan), np.full((n, 3), np.nan)] + [
+        np.full(n, np.nan) for _ in range(3)
+    ]
+    back = np.zeros(n, bool)
+    kernels.hit_coefficients(o32, d, t, tri, depth, 3, chord, parallel,
+                             sbr.surface_args(surf, cfg), *out, back)  # fmt: skip
+    asked = (tri >= 0) & (depth < 3)
+    assert asked.sum() > 50 and ((tri >= 0) & ~asked).sum() > 50
+    for got, want in zip(
+        out, (full.point, full.side, full.reflected, full.transmitted, full.chord)
+    ):
+        assert np.isnan(got[~asked]).all()
+        np.testing.assert_array_equal(got[asked], want[asked])
+    np.testing.assert_array_equal(back[asked], full.back[asked])
+
+
 def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
     """A 2 x 2 x 20 m metal pillar (no floor): receivers beside its shadow are reached only
     round its front-south vertical edge (4, -1), whose legs are clear (the other edges' legs

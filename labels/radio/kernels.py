@@ -109,7 +109,8 @@ def hit_coefficients(o, d, t, tri, depth, depth_limit, cast_chord, cast_parallel
     The one home of the per-hit physics; :func:`forward_step` and :func:`gather_step` read its
     arrays. ``surfaces`` is unpacked once, outside the loop: unpacked per ray (or passed per
     ray to an inlined helper), numba reference-counts its dozen arrays on every ray, which took
-    more than half of the time (93 against 222 ns per ray on the default warehouse).
+    more than half of the time (93 against 222 ns per ray on a depth-2 batch of the default
+    warehouse, measured back to back).
     """
     (normal, material, solid, sheet_thickness, opaque, eta, reflection, slab_table, wavenumber,
      box_lo, box_hi, is_box, transmission, max_depth) = surfaces  # fmt: skip

@@ -82,8 +82,9 @@ class PhotonMap:
         return other
 
     def add(self, other: PhotonMap) -> None:
-        """Add the photons of ``other`` (same patches)."""
+        """Add the photons of ``other`` (same patches; neither may be a radiance table yet)."""
         self.writable()
+        other.writable()
         if self.channel:
             shortest = np.minimum(self.photons[..., SHORTEST], other.photons[..., SHORTEST])
         self.photons += other.photons  # whole rows: a strided sum of three columns is slower
