@@ -95,20 +95,10 @@ def test_a_ray_through_a_box_sees_the_direct_paths_slab():
     in the compiled loop) equals the direct path's (crossings, P.2040 in numpy) for the same
     straight lines at random angles."""
     from labels.radio import sbr
-    from labels.radio.surfaces import surface_table
 
-    box = [[1.0, -2.0, 0.5], [2.2, 2.0, 3.0]]
-    scene = floor_scene(boxes=[box], materials=[2])
-    cfg = RadioConfig()
-    surf = surface_table(scene, F_HZ, None)
-    rng = np.random.default_rng(4)
     n = 300
-    o = np.tile([0.0, 0.0, 1.7], (n, 1))
-    d = np.column_stack([np.ones(n), rng.uniform(-1, 1, n), rng.uniform(-0.5, 0.5, n)])
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    scene, surf, cfg, o, o32, d, t, tri = _rays_at_a_box(n, seed=4, dz_min=-0.5)
     caster = scene.caster
-    o32 = (o - caster.local_origin_m).astype(np.float32)
-    t, tri = caster.intersect_local(o32, d.astype(np.float32))
     enter = (tri >= 0) & (scene.mesh.solid[np.maximum(tri, 0)] == 1)
     hits = sbr.coefficients(caster, surf, cfg, o32, d.astype(np.float32), t, tri,
                             np.zeros(n, np.int64))  # fmt: skip
@@ -122,25 +112,33 @@ def test_a_ray_through_a_box_sees_the_direct_paths_slab():
     assert (hits.reflected[enter] + hits.transmitted[enter] <= 1).all()
 
 
+def _rays_at_a_box(n, seed, dz_min):
+    """A 1.2 x 4 x 2.5 m cardboard box 0.5 m above the floor, and ``n`` rays from (0, 0, 1.7)
+    m towards it at random angles (downward slopes to ``dz_min``): the scene, its surface
+    table, the default radio config, the rays in world and local frames and their first hits."""
+    from labels.radio.surfaces import surface_table
+
+    scene = floor_scene(boxes=[[[1.0, -2.0, 0.5], [2.2, 2.0, 3.0]]], materials=[2])
+    rng = np.random.default_rng(seed)
+    o = np.tile([0.0, 0.0, 1.7], (n, 1))
+    d = np.column_stack([np.ones(n), rng.uniform(-1, 1, n), rng.uniform(dz_min, 0.5, n)])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o32 = (o - scene.caster.local_origin_m).astype(np.float32)
+    t, tri = scene.caster.intersect_local(o32, d.astype(np.float32))
+    return scene, surface_table(scene, F_HZ, None), RadioConfig(), o, o32, d, t, tri
+
+
 def test_hit_coefficients_skip_rays_at_the_depth_limit_and_only_those():
     """The forward loop asks for the coefficients of rays after fewer than max_depth surfaces,
     the gather for fewer than max_depth - 1 (the others end there): rows at or past the limit
     are left as they were, the others equal those computed without a limit."""
     from labels.radio import kernels, sbr
-    from labels.radio.surfaces import surface_table
 
-    scene = floor_scene(boxes=[[[1.0, -2.0, 0.5], [2.2, 2.0, 3.0]]], materials=[2])
-    cfg = RadioConfig()
-    surf = surface_table(scene, F_HZ, None)
-    rng = np.random.default_rng(5)
     n = 200
-    o = np.tile([0.0, 0.0, 1.7], (n, 1))
-    d = np.column_stack([np.ones(n), rng.uniform(-1, 1, n), rng.uniform(-0.8, 0.5, n)])
-    d = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
+    scene, surf, cfg, o, o32, d, t, tri = _rays_at_a_box(n, seed=5, dz_min=-0.8)
     caster = scene.caster
-    o32 = (o - caster.local_origin_m).astype(np.float32)
-    t, tri = caster.intersect_local(o32, d)
-    depth = rng.integers(0, 5, n)
+    d = d.astype(np.float32)
+    depth = np.random.default_rng(6).integers(0, 5, n)
     full = sbr.coefficients(caster, surf, cfg, o32, d, t, tri, depth)
     chord, parallel = sbr.solid_exits(caster, surf, o32, d, t, tri)
     out = [np.full((n, 3), np.nan), np.full((n, 3), np.nan)] + [
