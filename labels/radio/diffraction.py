@@ -63,18 +63,19 @@ def prepare(scene, grid: GridSpec, points, surfaces) -> DiffractionScene:
 
 
 def diffraction_gain(prep: DiffractionScene, scene, tx, rx, cross, other_gain, frequency_hz,
-                     channel=None):  # fmt: skip
+                     channel=None, threads=1):  # fmt: skip
     """``(tops, edges)``: (n,) path gains over the tops and around the edges (0 with line of
     sight). ``cross`` are the direct paths' crossings, ``other_gain`` (n,) the receivers'
     power from the other mechanisms; ``channel`` (ChannelSums or None) gets every path's
-    length and arrival direction."""
+    length and arrival direction; ``threads`` (>= 1) share the work, the result does not
+    depend on it."""
     n = len(rx)
     tops = np.zeros(n)
     nlos = np.flatnonzero(~cross.clear())
     if len(nlos):
         tops[nlos] = over_the_top_gain(prep.heights, prep.profile_grid, tx, rx, nlos,
-                                       other_gain, frequency_hz, channel)  # fmt: skip
+                                       other_gain, frequency_hz, channel, threads)  # fmt: skip
     edges = around_edges_gain(scene, tx, rx, cross, (prep.wedges, prep.wedge_start,
                               prep.wedge_count), prep.eta, prep.scattering,
-                              other_gain + tops, frequency_hz, channel)  # fmt: skip
+                              other_gain + tops, frequency_hz, channel, threads)  # fmt: skip
     return tops, edges

@@ -17,6 +17,7 @@ from labels.electromagnetics import fresnel_reflection, unpolarised_power
 from labels.materials import get_material
 
 from .common import path_gain, unit
+from .parallel import parallel_map
 from .transmission import path_transmission, surfaces_met
 
 #: Leg ends on a plane are pulled this far off it, so the plane's own solid is not "crossed".
@@ -37,12 +38,13 @@ def mirror(points, plane):
     return p
 
 
-def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None):
+def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None, threads=1):
     """Sum over all plane sequences up to ``config.image_order``.
 
     Returns gain (n,) and field (n,) complex, summed over the sequences. ``channel`` (a
     :class:`labels.radio.channel.ChannelSums`) gets each image path as a deterministic
     component: its unfolded length, arriving from the direction of its image source.
+    ``threads`` (>= 1) traces the sequences in parallel; the result does not depend on it.
     """
     n = len(rx)
     gain = np.zeros(n)
@@ -63,7 +65,10 @@ def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None):
         for p in planes
     ]
     tx_pos = np.asarray(tx.position_m, dtype=np.float64)
-    for seq in plane_sequences(len(planes), config.image_order):
+
+    def one_sequence(seq):
+        """``(receivers, gain, field, unfolded_m, towards_image)`` of one plane sequence's
+        paths, or None where no receiver has one."""
         images = [tx_pos]
         for i in seq:
             images.append(mirror(images[-1], planes[i]))
@@ -84,7 +89,7 @@ def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None):
             points.insert(0, point)
             target = point
         if not valid.any():
-            continue
+            return None
         idx = np.flatnonzero(valid)
         chain = [np.broadcast_to(tx_pos, (len(idx), 3))] + [p[idx] for p in points] + [rx[idx]]
         power = np.ones(len(idx))
@@ -121,9 +126,18 @@ def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None):
         first_dir, _ = unit(chain[1] - chain[0])
         _, unfolded_m = unit(rx[idx] - images[-1])
         g_path, f_path = path_gain(tx, first_dir, unfolded_m, config.frequency_hz)
-        gain[idx] += g_path * power
-        field[idx] += f_path * fld
+        towards_image, _ = unit(images[-1] - rx[idx])
+        return idx, g_path * power, f_path * fld, unfolded_m, towards_image
+
+    # the sequences run on threads (Embree's casts and numpy's large loops release the GIL);
+    # their sums are taken in sequence order, so the result does not depend on ``threads``
+    sequences = list(plane_sequences(len(planes), config.image_order))
+    for found in parallel_map(one_sequence, sequences, threads):
+        if found is None:
+            continue
+        idx, g, f, unfolded_m, towards_image = found
+        gain[idx] += g
+        field[idx] += f
         if channel is not None:
-            towards_image, _ = unit(images[-1] - rx[idx])
-            channel.add_paths(g_path * power, unfolded_m, towards_image, idx, deterministic=True)
+            channel.add_paths(g, unfolded_m, towards_image, idx, deterministic=True)
     return gain, field

@@ -21,6 +21,7 @@ from labels.electromagnetics import free_space_path_gain, wavelength_m
 
 from .common import tx_gain, unit
 from .knife_edges import guarded_multi_edge_field, single_edge_field
+from .parallel import parallel_map
 from .profile import sample_profiles
 from .sampling import JIT_OPTIONS
 
@@ -126,18 +127,22 @@ def chord_frame(dist_m, height_m, z_tx, z_rx, length_m):
 
 
 def over_the_top_gain(heights, pgrid, tx, rx_points, rx_idx, other_gain, frequency_hz,
-                      channel=None):  # fmt: skip
+                      channel=None, threads=1):  # fmt: skip
     """(len(rx_idx),) path gain over the tops to the receivers ``rx_points[rx_idx]``.
 
     ``channel`` (ChannelSums or None) gets each path along its taut string: the length from
-    the transmitter over every edge to the receiver, arriving from the last edge.
+    the transmitter over every edge to the receiver, arriving from the last edge. ``threads``
+    (>= 1) evaluates the blocks of receivers in parallel; the result does not depend on it.
     """
     lam = wavelength_m(frequency_hz)
     out = np.zeros(len(rx_idx))
     tx_m = np.asarray(tx.position_m, dtype=np.float64)
     pts = np.asarray(rx_points, dtype=np.float64)[rx_idx]
     order = np.argsort(np.hypot(pts[:, 0] - tx_m[0], pts[:, 1] - tx_m[1]), kind="stable")
-    for a in range(0, len(order), BLOCK):
+
+    def block(a):
+        """``[(receivers, gain, path_m, towards), ...]`` of the receivers ``order[a:a +
+        BLOCK]``, one entry per edge count (path_m, towards: None without ``channel``)."""
         sel = order[a : a + BLOCK]
         dist, height, length = sample_profiles(heights, pgrid, tx_m, pts[sel])
         z_rx = pts[sel, 2]
@@ -156,6 +161,7 @@ def over_the_top_gain(heights, pgrid, tx, rx_points, rx_idx, other_gain, frequen
         nu_main = np.where(has, nu, -np.inf).max(axis=1)
         bound = free * np.abs(single_edge_field(np.where(np.isfinite(nu_main), nu_main, 0))) ** 2
         todo = (n_edges > 0) & (bound >= SIGNIFICANCE * other_gain[rx_idx[sel]])
+        found = []
         for n in range(1, MAX_EDGES + 1):
             group = np.flatnonzero(todo & (n_edges == n))
             if not len(group):
@@ -164,13 +170,24 @@ def over_the_top_gain(heights, pgrid, tx, rx_points, rx_idx, other_gain, frequen
             spacing = np.diff(np.concatenate([np.zeros((len(group), 1)), u,
                                               total[group, None]], axis=1), axis=1)  # fmt: skip
             field = guarded_multi_edge_field(np.maximum(spacing, 1e-3), across[group, :n], lam)
-            out[sel[group]] = free[group] * np.abs(field) ** 2
+            gain = free[group] * np.abs(field) ** 2
+            path_m = towards = None
             if channel is not None:
-                r = sel[group]
                 edge_dist = dist[group[:, None], safe[group, :n]]
                 edge_z = height[group[:, None], safe[group, :n]]
-                path_m, towards = string_geometry(tx_m, pts[r], length[group], edge_dist, edge_z)
-                channel.add_paths(out[r], path_m, towards, rx_idx[r])
+                path_m, towards = string_geometry(tx_m, pts[sel[group]], length[group],
+                                                  edge_dist, edge_z)  # fmt: skip
+            found.append((sel[group], gain, path_m, towards))
+        return found
+
+    # blocks run on threads (numpy's large loops and the compiled string release the GIL);
+    # each receiver is in one block, and the channel sums are taken in block order, so the
+    # result does not depend on ``threads``
+    for found in parallel_map(block, range(0, len(order), BLOCK), threads):
+        for r, gain, path_m, towards in found:
+            out[r] = gain
+            if channel is not None:
+                channel.add_paths(gain, path_m, towards, rx_idx[r])
     return out
 
 

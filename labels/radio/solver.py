@@ -74,8 +74,9 @@ def label_radio(
     grid : GridSpec of the receivers
     config : RadioConfig (defaults: 3.5 GHz, 1.5 m, every mechanism on)
     rng : Generator of the Monte-Carlo part; default ``default_rng(config.seed)``
-    threads : threads for the Monte-Carlo part (Embree and the compiled loops release the
-        GIL); the map is the same for any number
+    threads : threads for the Monte-Carlo part, the plane images and diffraction (Embree, the
+        compiled loops and numpy's large loops release the GIL); the map is the same for any
+        number
     """
     config = config or RadioConfig()
     if isinstance(transmitters, Transmitter):
@@ -107,14 +108,14 @@ def label_radio(
             if tx_sums is not None:
                 tx_sums.add_paths(direct.gain, straight_m, towards_tx, deterministic=True)
         if config.image_order:
-            g["images"], f_img = image_paths(scene, tx, rx, config, eta, opaque, tx_sums)
+            g["images"], f_img = image_paths(scene, tx, rx, config, eta, opaque, tx_sums, threads)
         g["specular"], g["diffuse"] = multipath_gain(scene, tx, grid, config, surfaces, rng,
                                                      rx, valid, threads, tx_sums)  # fmt: skip
         if config.diffraction:
             other = g["direct"] + g["images"] + g["specular"] + g["diffuse"]
             g["over_the_top"], g["around_edges"] = diffraction.diffraction_gain(
-                diff_scene, scene, tx, rx, direct.crossings, other, config.frequency_hz, tx_sums
-            )
+                diff_scene, scene, tx, rx, direct.crossings, other, config.frequency_hz,
+                tx_sums, threads)  # fmt: skip
         if tx_sums is not None:
             tx_sums.at_least(straight_m)
             sums.add(tx_sums)

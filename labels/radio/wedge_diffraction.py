@@ -26,6 +26,7 @@ from labels.electromagnetics import wavelength_m
 from raytrace import Wedges
 
 from .common import tx_gain, unit
+from .parallel import parallel_map
 from .utd import grazing_reflection, wedge_coefficient
 
 #: A candidate is traced only if its power can exceed this fraction of the receiver's power
@@ -35,6 +36,9 @@ SIGNIFICANCE = 1e-2
 #: The diffraction point is moved this far off the edge, along the exterior bisector, for the
 #: visibility rays (clear of the wedge's own faces, metres).
 EDGE_CLEARANCE_M = 5e-3
+
+#: (receiver, wedge) pairs evaluated together: bounds memory, and gives threads chunks to share.
+PAIR_BATCH = 16384
 
 #: Edges whose direction has at least this vertical component count as vertical.
 VERTICAL_EDGE = 0.7
@@ -124,7 +128,7 @@ def wedge_gain(tx, rx_points, rx_idx, wedge_idx, w: Wedges, eta_of_wedge, s_of_w
 
 
 def around_edges_gain(scene, tx, rx_points, cross, wedge_index, eta_of_wedge, s_of_wedge,
-                      other_gain, frequency_hz, channel=None) -> np.ndarray:  # fmt: skip
+                      other_gain, frequency_hz, channel=None, threads=1) -> np.ndarray:  # fmt: skip
     """(n,) UTD path gain around obstacle edges at each receiver (0 with line of sight).
 
     Parameters
@@ -135,6 +139,8 @@ def around_edges_gain(scene, tx, rx_points, cross, wedge_index, eta_of_wedge, s_
     other_gain : (n,) the receivers' power from the other mechanisms (for the significance cut)
     channel : ChannelSums or None; gets each edge path, ``|tx - Q| + |Q - rx|`` long,
         arriving from its diffraction point ``Q``
+    threads : int >= 1, chunks of :data:`PAIR_BATCH` pairs traced in parallel (the result
+        does not depend on it)
     """
     w, start, count = wedge_index
     n = len(rx_points)
@@ -146,20 +152,31 @@ def around_edges_gain(scene, tx, rx_points, cross, wedge_index, eta_of_wedge, s_
     rx_idx, wedge_idx = candidate_pairs(cross, blocking, start, count, nlos)
     if not len(rx_idx):
         return out
-    gain, q = wedge_gain(tx, rx_points, rx_idx, wedge_idx, w, eta_of_wedge, s_of_wedge,
-                         frequency_hz)  # fmt: skip
-    sig = np.flatnonzero(gain > SIGNIFICANCE * other_gain[rx_idx])
-    if not len(sig):
-        return out
-    src = np.broadcast_to(np.asarray(tx.position_m, dtype=np.float64), (len(sig), 3))
-    visible = ~scene.caster.occluded(src, q[sig])
-    vis = sig[visible]
-    visible_out = ~scene.caster.occluded(q[vis], np.asarray(rx_points)[rx_idx[vis]])
-    hit = vis[visible_out]
-    np.add.at(out, rx_idx[hit], gain[hit])
+    rx_points = np.asarray(rx_points, dtype=np.float64)
+    tx_m = np.asarray(tx.position_m, dtype=np.float64)
+
+    def chunk(a):
+        """``(pairs, gain, q)`` of the visible paths among the pairs ``a:a + PAIR_BATCH``."""
+        rx_c, wedge_c = rx_idx[a : a + PAIR_BATCH], wedge_idx[a : a + PAIR_BATCH]
+        gain, q = wedge_gain(tx, rx_points, rx_c, wedge_c, w, eta_of_wedge, s_of_wedge,
+                             frequency_hz)  # fmt: skip
+        sig = np.flatnonzero(gain > SIGNIFICANCE * other_gain[rx_c])
+        src = np.broadcast_to(tx_m, (len(sig), 3))
+        vis = sig[~scene.caster.occluded(src, q[sig])] if len(sig) else sig
+        hit = vis[~scene.caster.occluded(q[vis], rx_points[rx_c[vis]])] if len(vis) else vis
+        return a + hit, gain[hit], q[hit]
+
+    # chunks run on threads (Embree's casts and numpy's large loops release the GIL); the
+    # per-pair arithmetic is elementwise and the sums run in pair order, so the result does
+    # not depend on ``threads``
+    found = parallel_map(chunk, range(0, len(rx_idx), PAIR_BATCH), threads)
+    hit = np.concatenate([f[0] for f in found])
+    gain = np.concatenate([f[1] for f in found])
+    q = np.concatenate([f[2] for f in found]).reshape(-1, 3)
+    np.add.at(out, rx_idx[hit], gain)
     if channel is not None and len(hit):
-        obs = np.asarray(rx_points, dtype=np.float64)[rx_idx[hit]]
-        to_q, leg_out = unit(q[hit] - obs)
-        _, leg_in = unit(q[hit] - np.asarray(tx.position_m, dtype=np.float64))
-        channel.add_paths(gain[hit], leg_in + leg_out, to_q, rx_idx[hit])
+        obs = rx_points[rx_idx[hit]]
+        to_q, leg_out = unit(q - obs)
+        _, leg_in = unit(q - tx_m)
+        channel.add_paths(gain, leg_in + leg_out, to_q, rx_idx[hit])
     return out
