@@ -93,6 +93,36 @@ def test_embree_and_numpy_backends_give_the_same_label():
     np.testing.assert_allclose(a.path_gain_db, b.path_gain_db, atol=BACKEND_TOL_DB)
 
 
+def test_the_map_is_the_same_on_any_number_of_threads(monkeypatch):
+    """Threads share the Monte-Carlo chunks, the plane-image sequences, the over-the-top blocks
+    and the edge-diffraction chunks; every array of the map is bit for bit the one traced on
+    one thread, even with the blocks and chunks made small enough to split this room."""
+    from labels.radio import over_the_top, wedge_diffraction
+
+    scene = room_with_box(1)  # a closed room: images; behind the metal box: diffraction
+    tx = Transmitter((2.0, 5.0, 2.5))
+    grid = GridSpec(0.0, 0.0, 0.5, nx=40, ny=20)
+    cfg = RadioConfig(sbr_rays=20_000)
+    # (a block's profiles are sampled for its longest path, so the block size is part of the
+    # result; the number of threads is not)
+    monkeypatch.setattr(over_the_top, "BLOCK", 16)
+    monkeypatch.setattr(wedge_diffraction, "PAIR_BATCH", 16)
+    one = label_radio(scene, tx, grid, cfg, threads=1)
+    two = label_radio(scene, tx, grid, cfg, threads=2)
+    behind = one.valid & ~one.los
+    assert behind.sum() > 4 * 16  # several over-the-top blocks and edge chunks
+    for name, cells in (("images", one.valid), ("specular", one.valid),
+                        ("diffuse", one.valid), ("over_the_top", behind),
+                        ("around_edges", behind)):  # fmt: skip
+        assert np.isfinite(one.components_db[name][cells]).sum() > 16, name
+    np.testing.assert_array_equal(one.path_gain_db, two.path_gain_db)
+    for name, v in one.components_db.items():
+        np.testing.assert_array_equal(v, two.components_db[name], err_msg=name)
+    assert one.channel.keys() == two.channel.keys() and one.channel
+    for name, v in one.channel.items():
+        np.testing.assert_array_equal(v, two.channel[name], err_msg=name)
+
+
 @pytest.fixture(scope="module")
 def warehouse():
     config = DatasetConfig()
