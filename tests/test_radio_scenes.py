@@ -25,6 +25,9 @@ SEED_MEDIAN_TOL_DB = 0.5
 BACKEND_TOL_DB = 0.05
 TX_SUM_TOL_DB = 1e-3
 NAMES = {0: "concrete", 1: "metal", 2: "cardboard"}
+#: Share of the over-the-top cells whose reach may change when the receiver blocks shrink to 16
+#: (the profiles' sampling follows each block's longest path; measured: 5 of 346 cells).
+TOPS_BLOCK_CELLS = 0.03
 
 
 def room_with_box(material_id=None, backend="embree", walls=True):
@@ -121,6 +124,95 @@ def test_the_map_is_the_same_on_any_number_of_threads(monkeypatch):
     assert one.channel.keys() == two.channel.keys() and one.channel
     for name, v in one.channel.items():
         np.testing.assert_array_equal(v, two.channel[name], err_msg=name)
+
+
+def _stage_inputs():
+    """The metal-box room's stage inputs: scene, transmitter, grid, config (image order 2:
+    30 plane sequences), receivers, permittivities, opaque ids, direct paths, diffraction scene."""
+    from labels.geometry import receiver_points
+    from labels.radio import diffraction, solver
+    from labels.radio.direct import direct_paths
+    from labels.radio.surfaces import surface_table
+
+    scene = room_with_box(1)
+    tx = Transmitter((2.0, 5.0, 2.5))
+    grid = GridSpec(0.0, 0.0, 0.5, nx=40, ny=20)
+    cfg = RadioConfig(image_order=2)
+    rx = receiver_points(grid, cfg.rx_height_m)
+    eta, opaque = solver.check_inputs(scene, [tx], cfg)
+    surfaces = surface_table(scene, cfg.frequency_hz)
+    prep = diffraction.prepare(scene, grid, np.concatenate([rx, [tx.position_m]]), surfaces)
+    direct = direct_paths(scene, tx, rx, cfg, eta, opaque)
+    return scene, tx, grid, cfg, rx, eta, opaque, direct, prep
+
+
+def _sums_equal(a, b):
+    for name in ("moments", "earliest_m", "strongest"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_threaded_stages_keep_every_float64_sum_and_chunks_lose_nothing(monkeypatch):
+    """Below the float32 map: the plane images' gain and field, both diffraction gains and the
+    channel sums they add to are the same float64 numbers on one and two threads, with the
+    over-the-top blocks and edge chunks small enough that one receiver's edge pairs span
+    several chunks; and the edge chunks' size changes nothing (the per-pair arithmetic is
+    elementwise, the sums run in pair order)."""
+    from labels.radio import diffraction, over_the_top, wedge_diffraction
+    from labels.radio.channel import ChannelSums
+    from labels.radio.images import image_paths
+
+    scene, tx, grid, cfg, rx, eta, opaque, direct, prep = _stage_inputs()
+    n = len(rx)
+    runs = {}
+    for threads in (1, 2):
+        sums = ChannelSums.zeros(n)
+        runs[threads] = image_paths(scene, tx, rx, cfg, eta, opaque, sums, threads), sums
+    (g1, f1), s1 = runs[1]
+    (g2, f2), s2 = runs[2]
+    assert (g1 > 0).sum() > 100
+    np.testing.assert_array_equal(g1, g2)
+    np.testing.assert_array_equal(f1, f2)
+    _sums_equal(s1, s2)
+
+    other = direct.gain + g1
+
+    def diffract(threads):
+        sums = ChannelSums.zeros(n)
+        tops, edges = diffraction.diffraction_gain(prep, scene, tx, rx, direct.crossings, other,
+                                                   cfg.frequency_hz, sums, threads)  # fmt: skip
+        return tops, edges, sums
+
+    tops_default, edges_default, _ = diffract(2)
+    monkeypatch.setattr(over_the_top, "BLOCK", 16)
+    monkeypatch.setattr(wedge_diffraction, "PAIR_BATCH", 4)
+    tops1, edges1, d1 = diffract(1)
+    tops2, edges2, d2 = diffract(2)
+    assert (tops1 > 0).sum() > 3 * 16 and (edges1 > 0).sum() > 3 * 4
+    np.testing.assert_array_equal(tops1, tops2)
+    np.testing.assert_array_equal(edges1, edges2)
+    _sums_equal(d1, d2)
+    # edges: the same numbers in chunks of 4 pairs as in one chunk
+    np.testing.assert_array_equal(edges1, edges_default)
+    # tops: a block's profiles are sampled for its longest path, so blocks of 16 move a few
+    # cells' edges; a block lost would take its dozen or more reached cells with it
+    reached, reached_default = tops1 > 0, tops_default > 0
+    assert (reached != reached_default).sum() <= TOPS_BLOCK_CELLS * reached_default.sum()
+
+
+def test_parallel_map_returns_results_in_item_order():
+    """Items finish in a random order on the threads; the results come back in item order."""
+    import time
+
+    from labels.radio.parallel import parallel_map
+
+    delays = np.random.default_rng(3).uniform(0, 0.01, 24)
+
+    def work(i):
+        time.sleep(delays[i])
+        return i
+
+    for threads in (1, 2, 4):
+        assert parallel_map(work, range(24), threads) == list(range(24))
 
 
 @pytest.fixture(scope="module")

@@ -67,8 +67,9 @@ def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None, threads=
     tx_pos = np.asarray(tx.position_m, dtype=np.float64)
 
     def one_sequence(seq):
-        """``(receivers, gain, field, unfolded_m, towards_image)`` of one plane sequence's
-        paths, or None where no receiver has one."""
+        """One plane sequence's paths: ``(receivers (k,) int, gain (k,), field (k,) complex,
+        unfolded_m (k,), towards_image (k, 3) or None without ``channel``)``, or None where no
+        receiver has one."""
         images = [tx_pos]
         for i in seq:
             images.append(mirror(images[-1], planes[i]))
@@ -126,7 +127,7 @@ def image_paths(scene, tx, rx, config, eta_table, opaque, channel=None, threads=
         first_dir, _ = unit(chain[1] - chain[0])
         _, unfolded_m = unit(rx[idx] - images[-1])
         g_path, f_path = path_gain(tx, first_dir, unfolded_m, config.frequency_hz)
-        towards_image, _ = unit(images[-1] - rx[idx])
+        towards_image = unit(images[-1] - rx[idx])[0] if channel is not None else None
         return idx, g_path * power, f_path * fld, unfolded_m, towards_image
 
     # the sequences run on threads (Embree's casts and numpy's large loops release the GIL);

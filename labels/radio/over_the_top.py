@@ -37,7 +37,8 @@ SIGNIFICANCE = 1e-2
 #: about six cells at 128 px) are their front and back edges.
 MIN_TOP_CELLS = 2.0
 
-#: Receivers whose profiles are sampled together (bounds memory at BLOCK x samples).
+#: Receivers whose profiles are sampled together (bounds memory at threads x BLOCK x samples;
+#: a block's profiles are sampled for its longest path, so the block size is part of the map).
 BLOCK = 2048
 
 
@@ -141,8 +142,9 @@ def over_the_top_gain(heights, pgrid, tx, rx_points, rx_idx, other_gain, frequen
     order = np.argsort(np.hypot(pts[:, 0] - tx_m[0], pts[:, 1] - tx_m[1]), kind="stable")
 
     def block(a):
-        """``[(receivers, gain, path_m, towards), ...]`` of the receivers ``order[a:a +
-        BLOCK]``, one entry per edge count (path_m, towards: None without ``channel``)."""
+        """The paths of the receivers ``order[a:a + BLOCK]``, one entry per edge count:
+        ``[(receivers (k,) int, gain (k,), path_m (k,), towards (k, 3)), ...]`` (path_m and
+        towards None without ``channel``)."""
         sel = order[a : a + BLOCK]
         dist, height, length = sample_profiles(heights, pgrid, tx_m, pts[sel])
         z_rx = pts[sel, 2]

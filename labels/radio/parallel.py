@@ -1,8 +1,10 @@
-"""Running independent chunks of Monte-Carlo work on threads.
+"""Running independent parts of a map on threads.
 
-Embree's casts and the compiled loops (:mod:`labels.radio.kernels`) release the GIL, so a map's
-chunks run in parallel on threads of one process. Each chunk has its own random stream and its
-own output, so the result is the same on any number of threads.
+Embree's casts, the compiled loops (:mod:`labels.radio.kernels`) and numpy's loops over large
+arrays release the GIL, so a map's parts run in parallel on threads of one process: the
+Monte-Carlo chunks and gather batches (each with its own random stream and output), the plane
+images' sequences and the diffraction blocks (summed by the caller in item order). Results
+come back in item order, so the map is the same on any number of threads.
 """
 
 from __future__ import annotations

@@ -156,7 +156,8 @@ def around_edges_gain(scene, tx, rx_points, cross, wedge_index, eta_of_wedge, s_
     tx_m = np.asarray(tx.position_m, dtype=np.float64)
 
     def chunk(a):
-        """``(pairs, gain, q)`` of the visible paths among the pairs ``a:a + PAIR_BATCH``."""
+        """The visible paths among the pairs ``a:a + PAIR_BATCH``: ``(pairs (h,) int, indices
+        into rx_idx; gain (h,); q (h, 3) metres, the diffraction points off the edge)``."""
         rx_c, wedge_c = rx_idx[a : a + PAIR_BATCH], wedge_idx[a : a + PAIR_BATCH]
         gain, q = wedge_gain(tx, rx_points, rx_c, wedge_c, w, eta_of_wedge, s_of_wedge,
                              frequency_hz)  # fmt: skip
@@ -172,7 +173,7 @@ def around_edges_gain(scene, tx, rx_points, cross, wedge_index, eta_of_wedge, s_
     found = parallel_map(chunk, range(0, len(rx_idx), PAIR_BATCH), threads)
     hit = np.concatenate([f[0] for f in found])
     gain = np.concatenate([f[1] for f in found])
-    q = np.concatenate([f[2] for f in found]).reshape(-1, 3)
+    q = np.concatenate([f[2] for f in found])
     np.add.at(out, rx_idx[hit], gain)
     if channel is not None and len(hit):
         obs = rx_points[rx_idx[hit]]
