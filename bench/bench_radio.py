@@ -7,8 +7,10 @@ same scene. ``throughput ratio`` = raw Embree time / labeller time = (rays per s
 the labeller) / (raw embreex rays per second); 1.0 would mean zero work outside Embree. Also
 prints the time of each stage, the time without the channel maps (``channel=False``, in
 pairs with the default runs, ABBA order; the cost is the median over the pairs of the pair's
-ratio, with the range), the map time on 2 threads (the same map: threads only run its
-Monte-Carlo chunks in parallel), the Monte-Carlo noise between two seeds over the valid cells
+ratio, with the range), the map time on 2 threads (the same map: threads share its
+Monte-Carlo chunks, plane-image sequences and diffraction blocks; one 2-thread map after each
+pair, the speed-up the median over the rounds of the pair's one-thread map over it, with each
+threaded stage's own speed-up), the Monte-Carlo noise between two seeds over the valid cells
 without line of sight (median and 95th percentile of |difference|), and the cost of the
 Monte-Carlo part against the rest. Timings on shared machines are noisy: compare the ratios
 measured in one run.
@@ -110,7 +112,7 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
     tx = Transmitter((1.0, 1.0, dcfg.room.height_m - 0.5))
     label_radio(scene, tx, grid, config)  # warm-up (Embree build, compiled loops, caches)
     plain = dataclasses.replace(config, channel=False)
-    wall, wall_plain = [], []
+    wall, wall_plain, two_threads = [], [], []
     for r in range(repeat):
         # pairs, each in the order of the one before reversed (ABBA): this machine's speed
         # drifts by up to 2x within minutes, and a pair's two maps see nearly the same speed
@@ -124,10 +126,13 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
             else:
                 label_radio(scene, tx, grid, plain, rng=np.random.default_rng(1))
                 wall_plain.append(time.perf_counter() - t0)
+        times.clear()
+        t0 = time.perf_counter()
+        label_radio(scene, tx, grid, config, rng=np.random.default_rng(1), threads=2)
+        two_threads.append(time.perf_counter() - t0)
+        stages_two = dict(times)
     pair_cost = np.array(wall) / np.array(wall_plain) - 1.0
-    t0 = time.perf_counter()
-    label_radio(scene, tx, grid, config, rng=np.random.default_rng(1), threads=2)
-    two_threads = time.perf_counter() - t0
+    speedup = np.array(wall) / np.array(two_threads)
     with CastRecorder(scene.caster) as rec:
         t0 = time.perf_counter()
         label_radio(scene, tx, grid, config, rng=np.random.default_rng(1))
@@ -142,8 +147,11 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
         "seconds_without_channel": float(np.median(wall_plain)),
         "channel_cost": float(np.median(pair_cost)),
         "channel_cost_range": (float(pair_cost.min()), float(pair_cost.max())),
-        "seconds_two_threads": two_threads,
+        "seconds_two_threads": float(np.median(two_threads)),
+        "two_thread_speedup": float(np.median(speedup)),
+        "two_thread_speedup_range": (float(speedup.min()), float(speedup.max())),
         "stages_s": stages,
+        "stages_two_threads_s": stages_two,
         "stages_map_s": stages_wall,
         "rays": rec.rays,
         "labeller_mrays_s": rec.rays / t_label / 1e6,
@@ -182,6 +190,17 @@ def main():
         print(f"     without the channel maps {r['seconds_without_channel']:.2f} s/map: the "
               f"channel maps add {100 * r['channel_cost']:.0f} % (median of {args.repeat} "
               f"pairs; range {100 * lo:+.0f} to {100 * hi:+.0f} %)")  # fmt: skip
+        lo, hi = r["two_thread_speedup_range"]
+        # the stages that share the threads inside one call (the forward chunks are separate
+        # calls on the threads, so their summed time says nothing of the wall time)
+        shared = [
+            k for k in ("images", "gather", "diffraction") if r["stages_two_threads_s"].get(k)
+        ]
+        print(f"     2 threads {r['seconds_two_threads']:.2f} s/map: {r['two_thread_speedup']:.2f}x "
+              f"(median of {args.repeat} rounds; range {lo:.2f}-{hi:.2f}x); stages on 2 threads "
+              f"(s, last round, against one thread): " + ", ".join(
+                  f"{k} {r['stages_two_threads_s'][k]:.2f} "
+                  f"({r['stages_s'][k] / r['stages_two_threads_s'][k]:.2f}x)" for k in shared))  # fmt: skip
         total = sum(r["stages_s"].values())
         print("     stages (s, one thread): " + ", ".join(
             f"{k} {v:.2f}" for k, v in r["stages_s"].items()) + f"; other {r['stages_map_s'] - total:.2f} (of one "

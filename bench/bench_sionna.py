@@ -20,7 +20,11 @@ same environment as whgen. For every sample and every mechanism configuration th
    clearance below half whgen's receiver slab: whgen's estimate there is the mean over the
    slab's free part below the box, Sionna's a point), by ``--region``; the ratio of the NLOS
    power sums (no log bias); whgen's time and Sionna's for ``--timing-rays`` rays (1e7, V,
-   after a warm-up call that compiles the kernels).
+   after a warm-up call that compiles the kernels), ``--timing-repeat`` rounds of one timed
+   map each, in alternating order (whgen first, then Sionna first, ...): the median times and
+   the median of the rounds' ratios with their range (default 3 rounds; before, the figure was
+   a single pair, and two single pairs of the same code minutes apart differed by up to 1.5x
+   on this shared machine).
 
 The reference is like for like: ``--sionna-pol VH`` (default) averages a V- and an
 H-polarised transmitter, the unpolarised field whgen traces (a V transmitter alone meets the
@@ -70,7 +74,9 @@ def dataset_scenes(preset, resolution, indices, workdir: Path, dataset=None):
         yield index, scene, manifest, xml
 
 
-def run_whgen(scene, manifest, tx_position, args, max_depth, scattering):
+def whgen_call(scene, manifest, tx_position, args, max_depth, scattering):
+    """``call(seed) -> (RadioMap, seconds)``: whgen's map of the scene with these mechanisms
+    (its defaults otherwise, ``--threads``), and its grid."""
     from labels.radio import RadioConfig, Transmitter, label_radio
     from raytrace import GridSpec
     from warehouse_gen.labelscene import label_scene
@@ -82,10 +88,43 @@ def run_whgen(scene, manifest, tx_position, args, max_depth, scattering):
         config = RadioConfig(**{**config.__dict__, "sbr_rays": args.whgen_rays})
     tx = Transmitter(tuple(tx_position), args.power_dbm)
     ls = label_scene(scene)
-    label_radio(ls, tx, grid, config, rng=np.random.default_rng(1), threads=args.threads)  # warm-up
-    t0 = time.perf_counter()
-    m = label_radio(ls, tx, grid, config, rng=np.random.default_rng(0), threads=args.threads)
-    return m, grid, time.perf_counter() - t0
+
+    def call(seed):
+        t0 = time.perf_counter()
+        m = label_radio(ls, tx, grid, config, rng=np.random.default_rng(seed),
+                        threads=args.threads)  # fmt: skip
+        return m, time.perf_counter() - t0
+
+    return call, grid
+
+
+def run_whgen(scene, manifest, tx_position, args, max_depth, scattering):
+    """whgen's map (seed 0, after a warm-up call), its grid and the seconds it took."""
+    call, grid = whgen_call(scene, manifest, tx_position, args, max_depth, scattering)
+    call(1)  # warm-up
+    m, seconds = call(0)
+    return m, grid, seconds
+
+
+def timing_rounds(scene, manifest, xml, grid, tx, args, depth, s):
+    """``--timing-repeat`` rounds of one timed whgen map and one timed Sionna map
+    (``--timing-rays``, V), whgen first in even rounds and Sionna first in odd ones, so that a
+    slow minute of a shared machine slows both of a round. Returns the median seconds of each, and the median, lowest and highest of the
+    rounds' Sionna / whgen ratios."""
+    call, _ = whgen_call(scene, manifest, tx, args, depth, s)
+    call(1)  # warm-up
+    t_whgen, t_sionna = [], []
+    for r in range(args.timing_repeat):
+        # the order alternates, so that a steady drift of the machine's speed favours neither
+        for whgen_turn in (r % 2 == 0, r % 2 == 1):
+            if whgen_turn:
+                t_whgen.append(call(0)[1])
+            else:
+                t_sionna.append(run_sionna(xml, grid, tx, args, depth, s, args.timing_rays,
+                                           "V")[2])  # fmt: skip
+    ratio = np.array(t_sionna) / np.array(t_whgen)
+    return (float(np.median(t_whgen)), float(np.median(t_sionna)), float(np.median(ratio)),
+            float(ratio.min()), float(ratio.max()))  # fmt: skip
 
 
 #: Slots of Sionna RT's wedge hash table (its default, 10 000, drops edges of a warehouse:
@@ -232,8 +271,10 @@ def row(source, index, depth, s, r, regions, kind):
     parts.append("-" if ratio is None else f"{ratio:+.2f}")
     parts += [cell(r["regions"][name]) for name, _ in regions]
     t = r.get("sionna_timing_s")
+    speed = r.get("speed_ratio")
+    spread = r.get("speed_ratio_range")
     parts += [f"{r['whgen_s']:.2f}", "-" if t is None else f"{t:.2f}",
-              "-" if t is None else f"{t / r['whgen_s']:.1f}"]  # fmt: skip
+              "-" if speed is None else f"{speed:.1f} ({spread[0]:.1f}-{spread[1]:.1f})"]  # fmt: skip
     return "| " + " | ".join(parts) + " |"
 
 
@@ -242,7 +283,11 @@ def header(regions, timing_rays):
             "LOS median / p90 |d| (median d)", "NLOS median / p90 |d| (median d)",
             "NLOS open", "NLOS under goods", "NLOS 10 log10(sum whgen / sum Sionna)"]  # fmt: skip
     cols += [f"{name} median / p90 |d| (median d)" for name, _ in regions]
-    cols += ["whgen s", f"Sionna s ({timing_rays:.0e} rays)", "Sionna / whgen"]
+    if timing_rays:
+        cols += ["whgen s (median)", f"Sionna s ({timing_rays:.0e} rays, median)",
+                 "Sionna / whgen (median of rounds, range)"]  # fmt: skip
+    else:
+        cols += ["whgen s", "Sionna s", "Sionna / whgen"]
     return "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols)
 
 
@@ -268,6 +313,8 @@ def main():
                         "traces (default)")  # fmt: skip
     p.add_argument("--timing-rays", type=float, default=1e7,
                    help="rays of the timed Sionna run (V); 0 skips it")  # fmt: skip
+    p.add_argument("--timing-repeat", type=int, default=3,
+                   help="alternating rounds of one timed whgen and one timed Sionna map")  # fmt: skip
     p.add_argument("--no-diffraction", action="store_true", help="Sionna without diffraction")
     p.add_argument("--threads", type=int, default=2, help="whgen's threads (Sionna uses all cores)")
     p.add_argument("--region", type=parse_region, action="append", default=[],
@@ -277,6 +324,8 @@ def main():
     p.add_argument("--save", type=Path, default=None,
                    help="folder for each row's maps (whgen and Sionna dB, los, valid) as .npz")  # fmt: skip
     args = p.parse_args()
+    if args.timing_repeat < 1:
+        p.error(f"--timing-repeat must be at least 1, got {args.timing_repeat}")
     configs = args.config or [(3, 0.0), (5, 0.3)]
 
     from labels.geometry import receiver_points
@@ -295,9 +344,10 @@ def main():
             for depth, s in configs:
                 m, grid, t_whgen = run_whgen(scene, manifest, tx, args, depth, s)
                 pg, centers, _ = sionna_reference(xml, grid, tx, args, depth, s)
-                t_timing = None
+                t_timing = timing = None
                 if args.timing_rays:
-                    t_timing = run_sionna(xml, grid, tx, args, depth, s, args.timing_rays, "V")[2]
+                    timing = timing_rounds(scene, manifest, xml, grid, tx, args, depth, s)
+                    t_whgen, t_timing = timing[:2]
                 caster = label_scene(scene).caster
                 clearance = upward_clearance_m(caster, receiver_points(grid, args.rx_height_m),
                                                m.valid.ravel())  # fmt: skip
@@ -308,6 +358,9 @@ def main():
                              compared=kind, tx_m=list(tx), whgen_s=t_whgen,
                              sionna_timing_s=t_timing, sionna_rays=args.sionna_rays,
                              sionna_pol=args.sionna_pol, timing_rays=args.timing_rays,
+                             timing_repeat=args.timing_repeat,
+                             speed_ratio=None if timing is None else timing[2],
+                             speed_ratio_range=None if timing is None else timing[3:],
                              whgen_threads=args.threads)  # fmt: skip
                     results.append(r)
                     rows.append(row(source, index, depth, s, r, args.region, kind))

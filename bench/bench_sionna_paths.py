@@ -75,8 +75,10 @@ def run_whgen(scene, grid, tx_position, args, depth, s, local_mean_m):
     return m, time.perf_counter() - t0
 
 
-def run_sionna(xml, points_m, tx_position, args, depth, s):
-    """Per point: (power (k,), tau_s (k,), phi_r (k,), theta_r (k,)) of the valid paths."""
+def run_sionna(xml, points_m, tx_position, args, depth, s, warm_up=True):
+    """Per point: (power (k,), tau_s (k,), phi_r (k,), theta_r (k,)) of the valid paths;
+    ``warm_up``: solve once untimed first (kernel compilation; Dr.Jit caches the compiled
+    kernels, so only the first batch warms up)."""
     import sionna.rt as rt
 
     scene = rt.load_scene(str(xml))
@@ -93,7 +95,8 @@ def run_sionna(xml, points_m, tx_position, args, depth, s):
                   max_num_paths_per_src=args.max_paths, los=True, specular_reflection=True,
                   diffuse_reflection=s > 0, refraction=True, diffraction=True,
                   synthetic_array=True, seed=1)  # fmt: skip
-    solver(scene, **kwargs)  # warm-up: kernel compilation
+    if warm_up:
+        solver(scene, **kwargs)  # kernel compilation
     t0 = time.perf_counter()
     paths = solver(scene, **kwargs)
     elapsed = time.perf_counter() - t0
@@ -133,7 +136,7 @@ def summarise_sionna(sionna):
     the paths) and the number of paths, as a dict of lists (what ``--replay`` reads back)."""
     st = np.array([sionna_stats(p, t, f) for p, t, f, _ in sionna])
     with np.errstate(divide="ignore"):
-        gain = [10 * np.log10(p.sum()) if len(p) else -np.inf for p, *_ in sionna]
+        gain = [float(10 * np.log10(p.sum())) if len(p) else -np.inf for p, *_ in sionna]
     return {"sionna_toa_s": st[:, 0].tolist(), "sionna_delay_spread_s": st[:, 1].tolist(),
             "sionna_azimuth_deg": st[:, 2].tolist(), "sionna_strongest_share": st[:, 3].tolist(),
             "sionna_path_gain_db": gain, "sionna_paths": [len(p[0]) for p in sionna]}  # fmt: skip
@@ -225,6 +228,10 @@ def main():
                    help="the strongest Sionna path's share of the power for the azimuth median")  # fmt: skip
     p.add_argument("--sionna-rays", type=int, default=1_000_000)
     p.add_argument("--max-paths", type=int, default=1_000_000)
+    p.add_argument("--sionna-batch", type=int, default=0,
+                   help="receivers per PathSolver run (0: all in one). Diffuse paths to every "
+                        "receiver share the run's --max-paths budget, so fewer receivers per "
+                        "run let each have more rays' worth of paths within it")  # fmt: skip
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--local-mean-m", type=float, nargs="+", default=[0.0, 2.0],
                    help="whgen's local-mean windows, one row each (0: per-cell estimates; "
@@ -236,6 +243,9 @@ def main():
     p.add_argument("--table", type=Path, default=None, help="append the table rows here")
     p.add_argument("--json", type=Path, default=None, help="also write every figure here")
     args = p.parse_args()
+    if args.sionna_batch < 0:
+        p.error(f"--sionna-batch must be 0 (all receivers in one run) or more, got "
+                f"{args.sionna_batch}")  # fmt: skip
     depth, s = args.config
     source = args.dataset.name if args.dataset else args.preset
     results, rows = [], []
@@ -261,13 +271,19 @@ def main():
                 x, y = grid.cell_centers_m()
                 pts = np.stack([x.ravel()[cells], y.ravel()[cells],
                                 np.full(len(cells), args.rx_height_m)], axis=1)  # fmt: skip
-                paths, t_sionna = run_sionna(xml, pts, tx, args, depth, s)
+                paths, t_sionna = [], 0.0
+                step = args.sionna_batch or max(len(pts), 1)
+                for a in range(0, len(pts), step):
+                    part, t_part = run_sionna(xml, pts[a : a + step], tx, args, depth, s,
+                                              warm_up=a == 0)  # fmt: skip
+                    paths += part
+                    t_sionna += t_part
                 sionna, sionna_rays = summarise_sionna(paths), args.sionna_rays
             for lm, (m, t_whgen) in maps.items():
                 r = compare(m, cells, sionna, args.dominant)
                 r.update(source=str(source), index=index, max_depth=depth, scattering=s,
                          local_mean_m=lm, whgen_s=t_whgen, sionna_s=t_sionna, tx_m=list(tx),
-                         sionna_rays=sionna_rays)  # fmt: skip
+                         sionna_rays=sionna_rays, sionna_batch=args.sionna_batch)  # fmt: skip
                 results.append(r)
                 rows.append(row(source, index, depth, s, r))
                 print(rows[-1], flush=True)
