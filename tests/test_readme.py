@@ -70,10 +70,10 @@ NOT_RUN = {
     "python bench/bench_sionna.py --dataset out/scan --tx 4,8,3 --config 3:0 --config 5:0.3":
         "needs Sionna RT, not a dependency",
     "DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so python bench/bench_sionna_paths.py "
-    "--index 0 --points 64 --config 3:0 --sionna-rays 10000000 --json d3.json":
-        "needs Sionna RT, not a dependency",
-    "python bench/bench_sionna_paths.py --index 0 --points 64 --config 5:0.3 --sionna-rays 1000000 "
-    "--max-paths 10000000 --json d5.json": "needs Sionna RT, not a dependency",
+    "--index 0 --points 192 --config 5:0.3 --sionna-rays 4000000 --sionna-batch 16 "
+    "--max-paths 16000000 --json d5.json": "needs Sionna RT, not a dependency",
+    "python bench/bench_sionna_paths.py --index 0 --points 192 --config 3:0 --sionna-rays 10000000 "
+    "--json d3.json": "needs Sionna RT, not a dependency",
 }  # fmt: skip
 
 
