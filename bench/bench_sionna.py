@@ -98,21 +98,12 @@ def whgen_call(scene, manifest, tx_position, args, max_depth, scattering):
     return call, grid
 
 
-def run_whgen(scene, manifest, tx_position, args, max_depth, scattering):
-    """whgen's map (seed 0, after a warm-up call), its grid and the seconds it took."""
-    call, grid = whgen_call(scene, manifest, tx_position, args, max_depth, scattering)
-    call(1)  # warm-up
-    m, seconds = call(0)
-    return m, grid, seconds
-
-
-def timing_rounds(scene, manifest, xml, grid, tx, args, depth, s):
-    """``--timing-repeat`` rounds of one timed whgen map and one timed Sionna map
-    (``--timing-rays``, V), whgen first in even rounds and Sionna first in odd ones, so that a
-    slow minute of a shared machine slows both of a round. Returns the median seconds of each, and the median, lowest and highest of the
+def timing_rounds(call, xml, grid, tx, args, depth, s):
+    """``--timing-repeat`` rounds of one timed whgen map (``call``, of :func:`whgen_call`,
+    already warmed up) and one timed Sionna map (``--timing-rays``, V), whgen first in even
+    rounds and Sionna first in odd ones, so that a slow minute of a shared machine slows both
+    of a round. Returns the median seconds of each, and the median, lowest and highest of the
     rounds' Sionna / whgen ratios."""
-    call, _ = whgen_call(scene, manifest, tx, args, depth, s)
-    call(1)  # warm-up
     t_whgen, t_sionna = [], []
     for r in range(args.timing_repeat):
         # the order alternates, so that a steady drift of the machine's speed favours neither
@@ -342,11 +333,13 @@ def main():
                                                           args.index, Path(tmp), args.dataset):  # fmt: skip
             tx = parse_tx(args.tx, manifest["room_size_m"], 0.5)
             for depth, s in configs:
-                m, grid, t_whgen = run_whgen(scene, manifest, tx, args, depth, s)
+                whgen, grid = whgen_call(scene, manifest, tx, args, depth, s)
+                whgen(1)  # warm-up
+                m, t_whgen = whgen(0)
                 pg, centers, _ = sionna_reference(xml, grid, tx, args, depth, s)
                 t_timing = timing = None
                 if args.timing_rays:
-                    timing = timing_rounds(scene, manifest, xml, grid, tx, args, depth, s)
+                    timing = timing_rounds(whgen, xml, grid, tx, args, depth, s)
                     t_whgen, t_timing = timing[:2]
                 caster = label_scene(scene).caster
                 clearance = upward_clearance_m(caster, receiver_points(grid, args.rx_height_m),
