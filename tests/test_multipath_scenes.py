@@ -157,6 +157,41 @@ def test_hit_coefficients_skip_rays_at_the_depth_limit_and_only_those():
     np.testing.assert_array_equal(back[asked], full.back[asked])
 
 
+def test_exits_of_general_solids_are_cast_only_for_the_rays_the_kernel_reads(monkeypatch):
+    """A solid that is not a box has its exit found by a cast. The kernel skips rays at or
+    past the depth limit, so their exits are not cast: the other rays get the chords they
+    get without a limit, and the coefficients of the asked rows stay the same."""
+    from dataclasses import replace
+
+    from labels.radio import sbr
+
+    n = 200
+    scene, surf, cfg, o, o32, d, t, tri = _rays_at_a_box(n, seed=5, dz_min=-0.8)
+    general = replace(surf, is_box=np.zeros_like(surf.is_box))  # the box as a general solid
+    caster, d = scene.caster, d.astype(np.float32)
+    depth = np.random.default_rng(6).integers(0, 5, n)
+    every, every_parallel = sbr.solid_exits(caster, general, o32, d, t, tri)
+    cast = []
+    real = caster.intersect_local
+    monkeypatch.setattr(
+        caster, "intersect_local", lambda o_, d_, *a: cast.append(len(o_)) or real(o_, d_, *a)
+    )
+    chord, parallel = sbr.solid_exits(caster, general, o32, d, t, tri, depth, 3)
+    monkeypatch.undo()
+    asked, entering = depth < 3, every >= 0
+    assert (entering & asked).sum() > 20 and (entering & ~asked).sum() > 20
+    assert cast == [(entering & asked).sum()]
+    np.testing.assert_array_equal(chord[asked], every[asked])
+    np.testing.assert_array_equal(parallel[asked], every_parallel[asked])
+    assert (chord[~asked] == -1).all()
+    full = sbr.coefficients(caster, general, cfg, o32, d, t, tri, depth)
+    limited = sbr.coefficients(caster, general, cfg, o32, d, t, tri, depth, 3)
+    rows = (tri >= 0) & asked
+    for field in ("point", "side", "reflected", "transmitted", "chord", "back"):
+        np.testing.assert_array_equal(getattr(limited, field)[rows], getattr(full, field)[rows])
+    assert (full.chord[rows & entering] > 0).all()  # the cast path was taken
+
+
 def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
     """A 2 x 2 x 20 m metal pillar (no floor): receivers beside its shadow are reached only
     round its front-south vertical edge (4, -1), whose legs are clear (the other edges' legs

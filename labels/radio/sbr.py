@@ -153,16 +153,21 @@ def free_slab_height_m(caster, grid: GridSpec, height_m: float, rx_valid) -> np.
     return out
 
 
-def solid_exits(caster, surf: SurfaceTable, origin, direction, t, tri):
+def solid_exits(caster, surf: SurfaceTable, origin, direction, t, tri, depth=None,
+                depth_limit=None):  # fmt: skip
     """Chord to the exit and whether the exit face is parallel to the entry face, for rays
     entering closed solids that are not boxes (boxes are handled in the kernels); -1 where
-    there is none. Returns ``(chord (n,) float64, parallel (n,) bool)``."""
+    there is none. Rays with ``depth >= depth_limit`` are skipped (-1): the kernel does not
+    read their chord, so their exit is not cast. Returns ``(chord (n,) float64, parallel (n,)
+    bool)``."""
     n = len(tri)
     chord = np.full(n, -1.0)
     parallel = np.zeros(n, dtype=bool)
     if surf.is_box.all():
         return chord, parallel
     hit = tri >= 0
+    if depth is not None and depth_limit is not None:
+        hit &= np.asarray(depth) < depth_limit
     tri_ok = np.maximum(tri, 0)
     s = np.where(hit, surf.solid[tri_ok], -1)
     dn = np.einsum("ij,ij->i", direction, surf.normal[tri_ok])
@@ -217,10 +222,10 @@ def coefficients(caster, surf: SurfaceTable, config, origin, direction, t, tri, 
     meets: non-box solids' exits by cast, the rest in the compiled kernel. The forward and
     gather loops branch on these arrays; tests compare them with the vectorised formulas."""
     n = len(tri)
-    cast_chord, cast_parallel = solid_exits(caster, surf, origin, direction, t, tri)
+    limit = np.iinfo(np.int64).max if depth_limit is None else int(depth_limit)
+    cast_chord, cast_parallel = solid_exits(caster, surf, origin, direction, t, tri, depth, limit)
     out = Hits(np.empty((n, 3)), np.empty((n, 3)), np.empty(n), np.empty(n), np.empty(n),
                np.empty(n, bool))  # fmt: skip
-    limit = np.iinfo(np.int64).max if depth_limit is None else int(depth_limit)
     kernels.hit_coefficients(origin, direction, t, tri, depth, limit, cast_chord,
                              cast_parallel, surface_args(surf, config), out.point, out.side,
                              out.reflected, out.transmitted, out.chord, out.back)  # fmt: skip
