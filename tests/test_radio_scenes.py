@@ -5,6 +5,8 @@ Tolerances:
 - SEED_MEDIAN_TOL_DB: median change of the default map between two SBR seeds (Monte-Carlo).
 - BACKEND_TOL_DB: Embree vs the numpy reference caster on the same label.
 - TX_SUM_TOL_DB: two transmitters against the power sum of each alone.
+- COMPONENT_SUM_TOL_DB: the path gain against the power sum of its six components (float32
+  rounding of the stored maps).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ METAL_BELOW_DB = 10.0
 SEED_MEDIAN_TOL_DB = 0.5
 BACKEND_TOL_DB = 0.05
 TX_SUM_TOL_DB = 1e-3
+COMPONENT_SUM_TOL_DB = 1e-3
 NAMES = {0: "concrete", 1: "metal", 2: "cardboard"}
 #: Share of the over-the-top cells whose reach may change when the receiver blocks shrink to 16
 #: (the profiles' sampling follows each block's longest path; measured: 5 of 346 cells).
@@ -84,6 +87,26 @@ def test_two_transmitters_add_in_power():
     expect = 10 * np.log10(10 ** (ra / 10) + 10 ** (rb / 10))
     ok = np.isfinite(expect)
     np.testing.assert_allclose(both[ok], expect[ok], atol=TX_SUM_TOL_DB)
+
+
+def test_the_path_gain_is_the_power_sum_of_its_six_components():
+    """Every mechanism reaches the total: with paths added in power (the default, not
+    ``coherent``) the path gain is ``10 log10 sum 10^(component / 10)`` over direct, images,
+    specular, diffuse, over the top and around edges, and each component is a share of it
+    that the sum would miss if it were dropped."""
+    names = ("direct", "images", "specular", "diffuse", "over_the_top", "around_edges")
+    tx = Transmitter((2.0, 5.0, 1.5))
+    grid = GridSpec(10.0, 1.0, 1.0, nx=9, ny=8)  # behind and beside the metal box
+    m = label_radio(room_with_box(1), tx, grid, RadioConfig(sbr_rays=100_000),
+                    rng=np.random.default_rng(0))  # fmt: skip
+    v = m.valid
+    assert set(m.components_db) == set(names)
+    parts = {k: 10.0 ** (m.components_db[k][v].astype(np.float64) / 10.0) for k in names}
+    total = sum(parts.values())
+    np.testing.assert_allclose(m.path_gain_db[v], 10 * np.log10(total), atol=COMPONENT_SUM_TOL_DB)
+    for name, p in parts.items():  # dropping any one would show
+        missing = -10 * np.log10(1.0 - p / total)
+        assert missing.max() > 10 * COMPONENT_SUM_TOL_DB, name
 
 
 def test_embree_and_numpy_backends_give_the_same_label():
