@@ -109,6 +109,19 @@ def test_the_path_gain_is_the_power_sum_of_its_six_components():
         assert missing.max() > 10 * COMPONENT_SUM_TOL_DB, name
 
 
+def test_scattering_coefficient_zero_switches_diffuse_scattering_off():
+    """``scattering_coefficient`` 0 overrides every material's S: no path scatters diffusely,
+    so the diffuse component is empty (-inf dB) on every valid cell, while with the
+    materials' own S it is not."""
+    tx = Transmitter((2.0, 5.0, 1.5))
+    grid = GridSpec(10.0, 1.0, 2.0, nx=4, ny=4)
+    scene = room_with_box(1)
+    off = label_radio(scene, tx, grid, RadioConfig(sbr_rays=20_000, scattering_coefficient=0.0))
+    on = label_radio(scene, tx, grid, RadioConfig(sbr_rays=20_000))
+    assert off.valid.any() and np.isneginf(off.components_db["diffuse"][off.valid]).all()
+    assert np.isfinite(on.components_db["diffuse"][on.valid]).all()
+
+
 def test_embree_and_numpy_backends_give_the_same_label():
     grid = GridSpec(0.3, 0.3, 2.0, nx=9, ny=4)  # no cell centre on a box face
     tx = Transmitter((2.0, 5.0, 1.5))
