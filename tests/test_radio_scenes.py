@@ -2,7 +2,9 @@
 
 Tolerances:
 - METAL_BELOW_DB: a metal box must lower the receivers behind it by at least this much.
-- SEED_MEDIAN_TOL_DB: median change of the default map between two SBR seeds (Monte-Carlo).
+- SEED_MEDIAN_TOL_DB, SEED_P95_TOL_DB: median and 95th percentile of the change of the default
+  map between two Monte-Carlo seeds over the valid cells without line of sight (issue 12's
+  noise target; bench/bench_radio.py measures the same cells: 0.43 / 2.86 dB).
 - BACKEND_TOL_DB: Embree vs the numpy reference caster on the same label.
 - TX_SUM_TOL_DB: two transmitters against the power sum of each alone.
 - COMPONENT_SUM_TOL_DB: the path gain against the power sum of its six components (float32
@@ -24,6 +26,7 @@ from warehouse_gen.labelscene import label_scene
 
 METAL_BELOW_DB = 10.0
 SEED_MEDIAN_TOL_DB = 0.5
+SEED_P95_TOL_DB = 3.0
 BACKEND_TOL_DB = 0.05
 TX_SUM_TOL_DB = 1e-3
 COMPONENT_SUM_TOL_DB = 1e-3
@@ -282,8 +285,11 @@ def test_monte_carlo_part_converges_between_seeds(warehouse):
     tx = Transmitter((1.0, 1.0, 7.5))
     a = label_radio(scene, tx, grid, RadioConfig(seed=1))
     b = label_radio(scene, tx, grid, RadioConfig(seed=2))
-    v = a.valid
-    assert np.median(np.abs(a.rss_dbm[v] - b.rss_dbm[v])) < SEED_MEDIAN_TOL_DB
+    nlos = a.valid & ~a.los  # in line of sight the deterministic direct path dominates
+    change = np.abs(a.rss_dbm[nlos] - b.rss_dbm[nlos])
+    assert nlos.mean() > 0.5 and np.isfinite(change).all()
+    assert np.median(change) < SEED_MEDIAN_TOL_DB
+    assert np.percentile(change, 95) < SEED_P95_TOL_DB
     # the deterministic part does not depend on the seed at all
     c = label_radio(scene, tx, grid, RadioConfig(seed=1, sbr_rays=0))
     d = label_radio(scene, tx, grid, RadioConfig(seed=2, sbr_rays=0))
