@@ -29,12 +29,27 @@ CLOSED_FORM_DB = 0.01
 #: the Tc correction) and section 4.4 (Epstein-Peterson with the C_N correction, large nu).
 P526_TWO_EDGES_DB = 1.0
 P526_LARGE_NU_DB = 0.1
-#: Slack of the energy bookkeeping (reflected + scattered + transmitted <= incident).
-ENERGY_SLACK = 1e-6
+#: Slack of the energy bookkeeping (reflected + scattered + transmitted <= incident), as a
+#: fraction of the incident power.
+ENERGY_SLACK_REL = 1e-6
 #: The rays' tabulated slab coefficients against the exact P.2040 formulas: absolute |R|^2 and
 #: |T|^2, and |T|^2 in dB where it is above 1e-12.
 SLAB_TABLE_ABS = 1e-5
 SLAB_TABLE_DB = 0.01
+#: Kouyoumjian-Pathak's transition function against its 8-digit table (absolute).
+TRANSITION_TABLE_ABS = 1e-7
+#: Luebbers' lossy-wedge coefficients against the literature check's values (absolute, m^0.5).
+LUEBBERS_ABS = 2e-6
+#: (D_s + D_h) / 2 of a half-plane against P.526's knife-edge J(nu) (Kirchhoff screen).
+KIRCHHOFF_SCREEN_DB = 0.05
+#: A concave knife-edge profile against its converged value (20.3905 dB).
+CONVERGED_DB = 0.01
+#: Mean cos(theta) of 200 000 Lambertian directions against 2/3 (about 4 standard errors).
+LAMBERT_MEAN_COS_ABS = 2e-3
+#: Uniform points per photon patch against the mean (equal areas; 400 000 points).
+PATCH_COUNT_REL = 0.05
+#: The radiance table against the photons summed by hand (the same float64 sums).
+RADIANCE_REL = 1e-12
 
 F_HZ = 3.5e9
 LAM = wavelength_m(F_HZ)
@@ -75,7 +90,7 @@ def test_transition_function_reference_values():
     table = {0.3: 0.57171324 + 0.27299155j, 1.0: 0.80952548 + 0.23219939j,
              4.0: 0.96578828 + 0.10728867j, 100.0: 0.99992507 + 0.00499813j}  # fmt: skip
     for x, ref in table.items():
-        assert abs(transition_function(x) - ref) < 1e-7
+        assert abs(transition_function(x) - ref) < TRANSITION_TABLE_ABS
 
 
 def test_luebbers_concrete_corner_reference_values():
@@ -91,7 +106,7 @@ def test_luebbers_concrete_corner_reference_values():
         rns, rnh = grazing_reflection(eta, 1.5 * np.pi - phi)
         ds = wedge_coefficient(phi, phi_i, 1.5, k, 2.5, np.pi / 2, r0s, rns)
         dh = wedge_coefficient(phi, phi_i, 1.5, k, 2.5, np.pi / 2, r0h, rnh)
-        assert abs(ds - ds_ref) < 2e-6 and abs(dh - dh_ref) < 2e-6
+        assert abs(ds - ds_ref) < LUEBBERS_ABS and abs(dh - dh_ref) < LUEBBERS_ABS
 
 
 def test_point_source_half_plane_mean_of_soft_and_hard_is_the_knife_edge():
@@ -106,7 +121,7 @@ def test_point_source_half_plane_mean_of_soft_and_hard_is_the_knife_edge():
         d = [wedge_coefficient(phi, phi_i, 2.0, k, dist, np.pi / 2, r, r) for r in (-1, 1)]
         field = 0.5 * (d[0] + d[1]) * np.sqrt(s1 / (s2 * (s1 + s2))) * (s1 + s2) / s1
         nu = h * np.sqrt(2 * (d1 + d2) / (LAM * d1 * d2))
-        assert abs(20 * np.log10(abs(field) / abs(single_edge_field(nu)))) < 0.05
+        assert abs(20 * np.log10(abs(field) / abs(single_edge_field(nu)))) < KIRCHHOFF_SCREEN_DB
 
 
 # --- knife edges -------------------------------------------------------------------------
@@ -216,7 +231,7 @@ def test_a_concave_profile_is_evaluated_with_enough_nodes():
     """An edge below its neighbours' chord (r = [10, 2, 3, 10], h = [.5, -.3, .6]): 20.39 dB
     (the literature check's converged value), not the 32-node result (a gain)."""
     a = multi_edge_field([[10, 2, 3, 10]], [[0.5, -0.3, 0.6]], LAM)[0]
-    assert abs(-20 * np.log10(abs(a)) - 20.3905) < 0.01
+    assert abs(-20 * np.log10(abs(a)) - 20.3905) < CONVERGED_DB
 
 
 # --- interactions ------------------------------------------------------------------------
@@ -234,13 +249,13 @@ def test_energy_is_never_created_at_an_interaction():
     s = rng.uniform(0, 1, 4000)
     r_pow, t_pow = slab_power(eta, thickness, cos, F_HZ)
     spec, diff = er_split(r_pow, s)
-    assert (spec + diff + t_pow <= 1 + ENERGY_SLACK).all()
+    assert (spec + diff + t_pow <= 1 + ENERGY_SLACK_REL).all()
     assert (spec >= 0).all() and (diff >= 0).all() and (t_pow >= 0).all()
     assert np.allclose(spec + diff, r_pow)
     k = 2 * np.pi / LAM
     compiled = np.array([kernels.slab_power_tabulated(slab_table(e)[None], 0, t, c, k)
                          for e, t, c in zip(eta[:500], thickness, cos)])  # fmt: skip
-    assert (compiled.sum(axis=1) <= 1 + ENERGY_SLACK).all()
+    assert (compiled.sum(axis=1) <= 1 + ENERGY_SLACK_REL).all()
 
 
 @pytest.mark.parametrize("name", ["cardboard", "wood", "concrete", "human_body", "glass"])
@@ -273,7 +288,7 @@ def test_lambertian_directions_follow_the_cosine_lobe():
     d = lambertian_directions(n, rng.random(len(n)), rng.random(len(n)))
     cos = d @ n[0]
     assert np.allclose(np.linalg.norm(d, axis=1), 1)
-    assert (cos >= 0).all() and abs(cos.mean() - 2 / 3) < 2e-3
+    assert (cos >= 0).all() and abs(cos.mean() - 2 / 3) < LAMBERT_MEAN_COS_ABS
 
 
 def test_photon_patches_have_equal_areas():
@@ -289,7 +304,7 @@ def test_photon_patches_have_equal_areas():
     patch = pm.patch_side(np.zeros(len(u), np.int64), u, v, np.zeros(len(u), bool)) // 2
     counts = np.bincount(patch, minlength=g * g)
     assert len(counts) == g * g and g > 1
-    assert np.allclose(counts / counts.mean(), 1, atol=0.05)
+    assert np.allclose(counts / counts.mean(), 1, atol=PATCH_COUNT_REL)
     assert np.allclose(pm.patch_area_m2.sum(), 17.5)
 
 
@@ -316,7 +331,7 @@ def test_radiance_table_is_the_cumulative_radiance_and_ends_deposits():
     assert np.shares_memory(table, pm.photons)  # in place: no second array of the map's size
     for k in range(2):
         assert np.allclose(table[k, :, :3], photons[: k + 1, :, :3].sum(0) / area[:, None],
-                           rtol=1e-12)  # fmt: skip
+                           rtol=RADIANCE_REL)  # fmt: skip
         assert np.array_equal(table[k, :, 3], photons[: k + 1, :, 3].min(0))
     assert pm.radiance(np.array([0, 3]), 2) == pytest.approx(
         photons[:, [0, 3], 0].sum(0) / area[[0, 3]], rel=1e-12

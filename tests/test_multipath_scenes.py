@@ -15,16 +15,21 @@ from labels.radio.utd import grazing_reflection, wedge_coefficient
 from raytrace import GridSpec
 from warehouse_gen.geometry import boxes_to_mesh
 
-#: Diffuse power of a Lambertian floor (gather + photon map) against the surface integral.
+#: Diffuse power of a Lambertian floor (gather + photon map) against the surface integral of
+#: the effective-roughness Lambertian lobe, S^2 |R|^2 cos(theta_s) / pi (Degli-Esposti 2007).
 LAMBERTIAN_DB = 0.5
-#: Monte-Carlo specular floor reflection (forward rays, receiver slab) against the image path.
+#: Monte-Carlo specular floor reflection (forward rays, receiver slab) against the image path,
+#: (lambda / 4 pi)^2 (1 - S^2) |R|^2 / d_image^2 (Friis over the unfolded path).
 SPECULAR_MC_DB = 0.3
-#: Rays through a slab against the direct path's transmission (both exact P.2040).
-SLAB_REL = 1e-6
+#: Rays through a box against the direct path's transmission, both ITU-R P.2040-3 eqs.
+#: (43)-(44): the rays' kernel interpolates the angle-only parts in a table (within 1e-5 of the
+#: formula, tests/test_multipath_physics.py), the direct path evaluates them.
+SLAB_REL = 1e-4
 #: UTD around a pillar and knife edges over walls, each against the formula applied by hand.
 DIFFRACTION_DB = 0.1
 KNIFE_WALLS_DB = 0.5
-#: Reciprocity of the whole map with diffuse scattering on (Monte-Carlo, per-cell estimates).
+#: Reciprocity of the whole map with diffuse scattering on (Monte-Carlo, per-cell estimates):
+#: swapping the ends of every path leaves its gain unchanged (Lorentz reciprocity).
 RECIPROCITY_DB = 1.0
 
 F_HZ = 3.5e9
@@ -108,7 +113,7 @@ def test_a_ray_through_a_box_sees_the_direct_paths_slab():
     eta = permittivity_table(NAMES, F_HZ)
     power, _ = path_transmission(cross, eta, F_HZ)
     assert enter.sum() > 200
-    np.testing.assert_allclose(hits.transmitted[enter], power, rtol=1e-4)
+    np.testing.assert_allclose(hits.transmitted[enter], power, rtol=SLAB_REL)
     assert (hits.reflected[enter] + hits.transmitted[enter] <= 1).all()
 
 
@@ -228,7 +233,9 @@ def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
 def test_two_walls_in_a_row_lose_what_the_exact_knife_edge_chain_says():
     """Two 3 m metal walls 6 m apart between a transmitter and receivers at 1.5 m: the
     over-the-top power is free space times |A|^2 of the four top edges (each wall's front and
-    back), not one Bullington edge (a 4-6 dB lighter loss here)."""
+    back), not one Bullington edge (a 4-6 dB lighter loss here). The chain itself is checked
+    against ITU-R P.526 in tests/test_multipath_physics.py; this test checks that the labeller
+    finds the four edges, their spacings and heights in the scene."""
     walls = [[[9.95, -5, -1], [10.05, 5, 3.0]], [[15.95, -5, -1], [16.05, 5, 3.0]]]
     scene = LabelScene(boxes_to_mesh(np.array(walls), [1, 1]), NAMES)
     tx = Transmitter((0.0, 0.0, 1.5))
