@@ -35,9 +35,13 @@ import torch
 from warehouse_gen.config import resolve_preset
 from warehouse_gen.pipeline import generate_dataset, label_dataset, resolve_label_sets
 from warehouse_gen.store import read_manifest
-from warehouse_gen.train.checkpoint import save_checkpoint
-from warehouse_gen.train.loop import evaluate, train
-from warehouse_gen.train.priors import score_priors, stage1_position_prior
+from warehouse_gen.train import (
+    evaluate,
+    save_checkpoint,
+    score_priors,
+    stage1_position_prior,
+    train,
+)
 
 PAPER = {
     "stage1": {"vit": 29.01, "cnn": 27.53, "mlp": 24.06},
@@ -149,7 +153,7 @@ def main():
 
 
 def _device_name(device: str) -> str:
-    from warehouse_gen.train.hardware import resolve_device
+    from warehouse_gen.train import resolve_device
 
     dev = resolve_device(device)
     if dev.type == "cuda":

@@ -4,7 +4,7 @@ Imports only :mod:`raytrace` from this project. What callers outside the package
 listed here (and, for the radio model, in :mod:`labels.radio`).
 """
 
-from .electromagnetics import free_space_path_gain
+from .electromagnetics import free_space_path_gain, wavelength_m
 from .errors import LabelConfigError, LabelInputError, is_finite_number
 from .geometry import (
     PLANE_TOL_M,
@@ -53,6 +53,7 @@ __all__ = [
     "check_lights",
     "check_radio_inputs",
     "free_space_path_gain",
+    "wavelength_m",
     "get_material",
     "label_illumination",
     "label_temperature",

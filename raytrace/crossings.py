@@ -222,3 +222,18 @@ def reflect(directions, normals) -> np.ndarray:
     d = np.asarray(directions, dtype=np.float64)
     nrm = np.asarray(normals, dtype=np.float64)
     return d - 2.0 * np.einsum("ij,ij->i", d, nrm)[:, None] * nrm
+
+
+def pair_hit_parts(n, segs, ts, tris, directions, lengths, mesh, face_normals, blocked,
+                   truncated=None, blocked_triangle=None):  # fmt: skip
+    """:func:`pair_hits` of hits a caster gathered in parts (lists of arrays, one per cast or
+    block of segments: ``segs`` int, ``ts`` float64 metres, ``tris`` int), on ``mesh``'s
+    materials and solids."""
+
+    def cat(parts, dtype):
+        return np.concatenate(parts) if parts else np.zeros(0, dtype)
+
+    return pair_hits(
+        n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), directions, lengths,
+        face_normals, mesh.material, mesh.solid, blocked, truncated, blocked_triangle,
+    )  # fmt: skip

@@ -9,7 +9,7 @@ from .crossings import (
     SELF_HIT_OFFSET_M,
     Crossings,
     check_segments,
-    pair_hits,
+    pair_hit_parts,
 )
 from .hits import Hits, assemble_hits
 from .mesh import TriangleMesh
@@ -152,12 +152,8 @@ class EmbreeCaster:
             tris.append(tri[keep])
             t[active] = t_hit[keep] + SELF_HIT_OFFSET_M
             active = active[t[active] < length[active]]
-        cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
-        return pair_hits(
-            n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
-            self._face_normals, self.mesh.material, self.mesh.solid, blocked, truncated,
-            blocked_tri,
-        )  # fmt: skip
+        return pair_hit_parts(n, segs, ts, tris, d, length, self.mesh, self._face_normals,
+                              blocked, truncated, blocked_tri)  # fmt: skip
 
     @property
     def local_origin_m(self) -> np.ndarray:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .crossings import SELF_HIT_OFFSET_M, Crossings, check_segments, pair_hits
+from .crossings import SELF_HIT_OFFSET_M, Crossings, check_segments, pair_hit_parts
 from .hits import NO_HIT, Hits, assemble_hits
 from .mesh import TriangleMesh
 from .rays import check_rays
@@ -150,12 +150,8 @@ class NumpyCaster:
             segs.append(r + start)
             ts.append(t[r, tri])
             tris.append(tri)
-        cat = lambda parts, dt: np.concatenate(parts) if parts else np.zeros(0, dt)  # noqa: E731
-        return pair_hits(
-            n, cat(segs, np.int64), cat(ts, np.float64), cat(tris, np.int64), d, length,
-            self._face_normals, self.mesh.material, self.mesh.solid, blocked, truncated,
-            blocked_tri,
-        )  # fmt: skip
+        return pair_hit_parts(n, segs, ts, tris, d, length, self.mesh, self._face_normals,
+                              blocked, truncated, blocked_tri)  # fmt: skip
 
     def _all_hits(self, o, d):
         """(rays, triangles) distances of every forward intersection (inf elsewhere)."""

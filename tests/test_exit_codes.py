@@ -94,8 +94,7 @@ def world(tmp_path_factory, shared_labelled):
     try:
         import torch  # noqa: F401
 
-        from warehouse_gen.train.checkpoint import save_checkpoint
-        from warehouse_gen.train.loop import train
+        from warehouse_gen.train import save_checkpoint, train
 
         model, config = train("mlp", ds, "radio", epochs=1, batch_size=16, limit=4)
         save_checkpoint(root / "radio.pt", model, config)

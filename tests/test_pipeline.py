@@ -74,7 +74,7 @@ def test_resume_rebuilds_only_the_deleted_shard(tmp_path, tiny):
     first = generate_dataset(tiny, tmp_path)
     victim = tmp_path / first["shards"][2]["file"]
     victim.unlink()
-    # what a killed writer leaves: its own temporary name (see storage.temp_path)
+    # what a killed writer leaves: its own temporary name (see warehouse_gen.store.files.temp_path)
     leftover = tmp_path / "test-00000-of-00002.h5.tmp-123-abcd"
     leftover.write_bytes(b"half a shard")
     plan = {}

@@ -322,13 +322,13 @@ def test_input_channels_have_the_right_shape_and_values(labelled):
 def test_trainer_inputs_end_with_the_draw_channels(labelled):
     torch = pytest.importorskip("torch")
     from warehouse_gen.torchdata import TorchDataset
-    from warehouse_gen.train.loop import _inputs, evaluate, input_context, train
+    from warehouse_gen.train import evaluate, input_context, model_inputs, train
 
     _, out = labelled
     ds = WhgenDataset(out, "train", "stage2", label="heat")
     ctx = input_context(ds)
     batch = next(iter(torch.utils.data.DataLoader(TorchDataset(ds), batch_size=2)))
-    x = _inputs(batch, 4, ctx)
+    x = model_inputs(batch, 4, ctx)
     assert x.shape == (2, 4, ds.grid["ny"], ds.grid["nx"])
     for c in range(3):
         assert torch.equal(x[:, c], batch["depth"])
@@ -366,7 +366,7 @@ def test_info_preview_and_plots_show_the_places_drawn_per_scene(labelled, tmp_pa
 
     from tests.conftest import assert_handled
     from warehouse_gen.cli import main
-    from warehouse_gen.report.pictures import _Dataset
+    from warehouse_gen.report import PictureData
 
     _, out = labelled
     r = CliRunner().invoke(main, ["info", str(out)])
@@ -374,7 +374,7 @@ def test_info_preview_and_plots_show_the_places_drawn_per_scene(labelled, tmp_pa
     for text in ("tx drawn per scene (draws/tx_m)", "lights drawn per scene (draws/lamps_m)",
                  "sources drawn per scene (draws/heat_sources_m)"):  # fmt: skip
         assert text in r.output, r.output
-    pics, ds = _Dataset(out), WhgenDataset(out, "train", "depth")
+    pics, ds = PictureData(out), WhgenDataset(out, "train", "depth")
     for i in range(len(ds)):
         item, g = ds[i], int(ds.sample_indices[i])
         np.testing.assert_array_equal(pics.places_m("tx", g), [item["tx_m"]])

@@ -9,7 +9,7 @@ import click
 
 from warehouse_gen.loader import DatasetError
 from warehouse_gen.store import read_manifest
-from warehouse_gen.train.tasks import DEVICES, TASKS
+from warehouse_gen.train import DEVICES, TASKS
 
 from .options import BadInput, json_option, translate_errors
 from .progress import stderr_is_terminal
@@ -106,7 +106,7 @@ def train(
     _torch()
     from pathlib import Path
 
-    from warehouse_gen.train.checkpoint import (
+    from warehouse_gen.train import (
         history_path,
         load_checkpoint,
         load_training_state,
@@ -114,7 +114,7 @@ def train(
         save_checkpoint,
         write_history,
     )
-    from warehouse_gen.train.loop import train as run_train
+    from warehouse_gen.train import train as run_train
 
     read_manifest(directory)  # no such dataset (2) or a damaged manifest (1), before any work
     resuming_in_place = resume_path is not None and Path(resume_path) == Path(out_path)
@@ -208,8 +208,8 @@ def format_epoch(stats: dict) -> str:
 def evaluate(checkpoint, directory, split, as_json):
     """MSE and PSNR of CHECKPOINT on DIRECTORY, globally and per area (invalid cells skipped)."""
     _torch()
-    from warehouse_gen.train.checkpoint import load_checkpoint
-    from warehouse_gen.train.loop import evaluate as run_eval
+    from warehouse_gen.train import evaluate as run_eval
+    from warehouse_gen.train import load_checkpoint
 
     read_manifest(directory)
 

@@ -18,6 +18,7 @@ from .labelsets import (
     RadioLabelConfig,
     parse_tx,
 )
+from .layouts import FLOAT_RANGES, INT_RANGES, LayoutsConfig
 from .presets import (
     apply_overrides,
     default_presets_path,
@@ -45,6 +46,8 @@ from .sections import (
 __all__ = [
     "DEFAULT_AREAS",
     "DEFAULT_RESOLUTION",
+    "FLOAT_RANGES",
+    "INT_RANGES",
     "LABEL_KINDS",
     "MAX_NODES",
     "MAX_RESOLUTION",
@@ -55,6 +58,7 @@ __all__ = [
     "GoodsConfig",
     "HeatLabelConfig",
     "LabelSetConfig",
+    "LayoutsConfig",
     "LightLabelConfig",
     "OODConfig",
     "ObstacleKindConfig",

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from warehouse_gen.store.schema import LABEL_NAME
+from warehouse_gen.store import LABEL_NAME
 
 from .base import Config
 from .draws import DrawsConfig

@@ -8,6 +8,7 @@ out-of-distribution edit) -> :mod:`.sequence` (one sequence: a scene at any time
 
 from .areas import area_mask, area_rects_m, rect_touches
 from .augment import apply_ood, lane_width_needed_m, make_variant, max_row_shift_m
+from .draws import draw_rows, scene_draws
 from .goods import goods_scene, position_fill, slot_fill
 from .layout import Lane, Layout, base_layout
 from .obstacles import Obstacles, draw_obstacles, obstacle_scene
@@ -23,6 +24,7 @@ __all__ = [
     "area_rects_m",
     "base_layout",
     "draw_obstacles",
+    "draw_rows",
     "goods_scene",
     "lane_width_needed_m",
     "make_variant",
@@ -30,6 +32,7 @@ __all__ = [
     "obstacle_scene",
     "position_fill",
     "rect_touches",
+    "scene_draws",
     "sequence_spec",
     "slot_fill",
 ]

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from warehouse_gen.config import DatasetConfig
-from warehouse_gen.config.layouts import FLOAT_RANGES, INT_RANGES
+from warehouse_gen.config import FLOAT_RANGES, INT_RANGES, DatasetConfig
 from warehouse_gen.errors import WhgenError
 from warehouse_gen.seeding import layout_rng
 

@@ -16,8 +16,7 @@ import numpy as np
 from warehouse_gen import __version__
 from warehouse_gen.config import DatasetConfig
 from warehouse_gen.errors import WhgenError
-from warehouse_gen.generation import area_rects_m, sequence_spec
-from warehouse_gen.generation.draws import draw_rows, scene_draws
+from warehouse_gen.generation import area_rects_m, draw_rows, scene_draws, sequence_spec
 from warehouse_gen.seeding import sample_seed
 from warehouse_gen.store import (
     JOURNAL,

@@ -73,7 +73,7 @@ def _figure(width_in, height_in):
     return _figure_class()(figsize=(width_in, height_in), dpi=100, layout="constrained")
 
 
-class _Dataset:
+class PictureData:
     """Reads depth and label maps of a dataset by global sample index (h5py, manifest)."""
 
     def __init__(self, directory):
@@ -161,7 +161,7 @@ def check_picture_path(out, overwrite: bool) -> Path:
     return out
 
 
-def _map(fig, ax, data, ds: _Dataset, title, unit, cmap, vmin=None, vmax=None, bar=True):
+def _map(fig, ax, data, ds: PictureData, title, unit, cmap, vmin=None, vmax=None, bar=True):
     import matplotlib as mpl  # noqa: TID251
 
     cm = mpl.colormaps[cmap].with_extremes(bad=INVALID_COLOR)
@@ -178,7 +178,7 @@ def _map(fig, ax, data, ds: _Dataset, title, unit, cmap, vmin=None, vmax=None, b
     return im
 
 
-def _decorate(ax, ds: _Dataset, name=None, index=0):
+def _decorate(ax, ds: PictureData, name=None, index=0):
     """Outline the evaluation areas (black on the light depth maps, white on label maps) and
     mark label set ``name``'s transmitters, lights or heat sources in sample ``index``."""
     from matplotlib.patches import Rectangle  # noqa: TID251
@@ -208,7 +208,7 @@ def _decorate(ax, ds: _Dataset, name=None, index=0):
 def preview_sample(directory, index: int, out, *, overwrite: bool = False) -> Path:
     """PNG of sample ``index``: depth (height in metres) and each label set's map; below, a row
     of channel maps (delays, arrival angles, K-factor) for each radio set that has them."""
-    ds = _Dataset(directory)
+    ds = PictureData(directory)
     out = check_picture_path(out, overwrite)
     names = list(ds.labels)
     channel = [n for n in names if ds.has_channel(n)]
@@ -247,7 +247,7 @@ def preview_sequence(
 ) -> Path:
     """PNG strip of ``frames`` evenly spaced frames of ``sequence``: depth on top, each label
     set below (shared colour scale per row)."""
-    ds = _Dataset(directory)
+    ds = PictureData(directory)
     out = check_picture_path(out, overwrite)
     per = int(ds.m["frames_per_sequence"])
     n_seq = ds.n // per
@@ -294,7 +294,7 @@ def dataset_plots(directory, out, *, overwrite: bool = False) -> Path:
     with channel maps the histograms of :data:`CHANNEL_HISTOGRAMS` (ns, degrees, dB)."""
     from labels import free_space_path_gain
 
-    ds = _Dataset(directory)
+    ds = PictureData(directory)
     out = check_picture_path(out, overwrite)
     names = list(ds.labels)
     radio = [n for n in names if ds.labels[n]["kind"] == "radio"]

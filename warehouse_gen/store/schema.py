@@ -31,12 +31,13 @@ TMP_SUFFIX = ".tmp"
 #: A temporary file: ``NAME.tmp-<pid>-<hex>`` (one name per writer, so that a task a cluster
 #: runs twice never has two writers in one file; see :func:`warehouse_gen.store.files.temp_path`),
 #: or the ``NAME.tmp`` of whgen versions before that.
-TMP_NAME = re.compile(r"\.tmp(?:-\d+-[0-9a-f]+)?$")
+TMP_PATTERN = r"\.tmp(?:-\d+-[0-9a-f]+)?"
+TMP_NAME = re.compile(TMP_PATTERN + "$")
 #: Files whgen owns in a dataset directory (what ``overwrite`` may delete), the ``labels/``
 #: folder besides.
 OWNED = re.compile(
-    r"^(?:[a-z]+-\d{5}-of-\d{5}\.h5|manifest\.json|\.whgen-progress\.jsonl)"
-    r"(?:\.tmp(?:-\d+-[0-9a-f]+)?)?$"
+    rf"^(?:[a-z]+-\d{{5}}-of-\d{{5}}\.h5|{re.escape(MANIFEST)}|{re.escape(JOURNAL)})"
+    rf"(?:{TMP_PATTERN})?$"
 )
 
 

@@ -34,7 +34,7 @@ def input_context(ds: WhgenDataset):
     return channel_context(ds.manifest, ds.label)
 
 
-def _inputs(batch, in_channels: int, ctx=None):
+def model_inputs(batch, in_channels: int, ctx=None):
     """The model input ``(B, in_channels, ny, nx)``: the window of a stage-1 batch, or a
     stage-2 frame repeated to ``in_channels`` channels, its last ``k`` replaced by the ``k``
     draw channels of ``ctx`` (so a stage-1 model fine-tunes with them; docs/training.md)."""
@@ -199,7 +199,7 @@ def train(
         loader = torch.utils.data.DataLoader(tds, batch_size=batch_size, sampler=order,
                                              num_workers=workers)  # fmt: skip
         for batch in loader:
-            x = _inputs(batch, in_channels, ctx).to(dev, non_blocking=True)
+            x = model_inputs(batch, in_channels, ctx).to(dev, non_blocking=True)
             y = learned_target(batch, task).unsqueeze(1).to(dev, non_blocking=True)
             with autocast(dev, use_amp):
                 pred = model(x)
@@ -354,7 +354,7 @@ def _score(model, ds, in_channels: int, task: str) -> dict:
     t = 0.0
     loader = torch.utils.data.DataLoader(TorchDataset(ds), batch_size=16, num_workers=0)
     for batch in loader:
-        x = _inputs(batch, in_channels, ctx).to(dev)
+        x = model_inputs(batch, in_channels, ctx).to(dev)
         t0 = time.perf_counter()
         p = model(x)[:, 0].float().cpu()
         t += time.perf_counter() - t0

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from labels.electromagnetics import free_space_path_gain, wavelength_m
+from labels import free_space_path_gain, wavelength_m
 from warehouse_gen.loader import WhgenDataset, cell_centres_m
 
 from .metrics import evaluate_maps
