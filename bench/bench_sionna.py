@@ -295,6 +295,11 @@ def main():
     p.add_argument("--tx", default="corner", help="corner, center or X,Y,Z (metres)")
     p.add_argument("--config", type=parse_config, action="append", default=None,
                    help="MAX_DEPTH:S, one table row each (default 3:0 and 5:0.3)")  # fmt: skip
+    p.add_argument("--max-depth", type=int, default=None,
+                   help="with --scattering-coefficient: one more configuration (Sionna's "
+                        "max_depth; the same as --config MAX_DEPTH:S)")  # fmt: skip
+    p.add_argument("--scattering-coefficient", type=float, default=None,
+                   help="S of every material in both tracers, with --max-depth")  # fmt: skip
     p.add_argument("--whgen-rays", type=int, default=0, help="whgen sbr_rays (0: its default)")
     p.add_argument("--sionna-rays", type=float, default=4e7,
                    help="rays of the reference maps (4e7: at 1e7 a third of the NLOS cells "
@@ -317,7 +322,15 @@ def main():
     args = p.parse_args()
     if args.timing_repeat < 1:
         p.error(f"--timing-repeat must be at least 1, got {args.timing_repeat}")
-    configs = args.config or [(3, 0.0), (5, 0.3)]
+    configs = list(args.config or [])
+    if (args.max_depth is None) != (args.scattering_coefficient is None):
+        p.error("--max-depth and --scattering-coefficient go together (or use --config D:S)")
+    if args.max_depth is not None:
+        try:
+            configs.append(parse_config(f"{args.max_depth}:{args.scattering_coefficient}"))
+        except argparse.ArgumentTypeError as e:
+            p.error(str(e))
+    configs = configs or [(3, 0.0), (5, 0.3)]
 
     from labels.geometry import receiver_points
     from labels.radio.local_mean import upward_clearance_m
