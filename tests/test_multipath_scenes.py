@@ -117,6 +117,36 @@ def test_a_ray_through_a_box_sees_the_direct_paths_slab():
     assert (hits.reflected[enter] + hits.transmitted[enter] <= 1).all()
 
 
+def test_a_ray_through_an_open_sheet_sees_the_direct_paths_slab():
+    """An open sheet (a scan's wall: two triangles, no inside) is crossed as the P.2040 slab of
+    its stated thickness by the rays (compiled loop) as by the direct path (crossings), for
+    the same straight lines at random angles and both sides' normals."""
+    from labels.radio import sbr
+    from labels.radio.surfaces import surface_table
+    from raytrace import TriangleMesh
+
+    v = np.array([[1.5, -20, -20], [1.5, 20, -20], [1.5, 20, 20], [1.5, -20, 20]], float)
+    mesh = TriangleMesh(v, np.array([[0, 1, 2], [0, 2, 3]]), [0, 0])  # concrete, solid -1
+    scene = LabelScene(mesh, NAMES, sheet_thickness_m=np.full(2, 0.2))
+    surf, cfg, n = surface_table(scene, F_HZ, None), RadioConfig(), 300
+    rng = np.random.default_rng(7)
+    o = np.tile([0.0, 0.0, 1.7], (n, 1))
+    d = np.column_stack([np.ones(n), rng.uniform(-1.5, 1.5, n), rng.uniform(-1.5, 1.5, n)])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    caster = scene.caster
+    o32 = (o - caster.local_origin_m).astype(np.float32)
+    t, tri = caster.intersect_local(o32, d.astype(np.float32))
+    hits = sbr.coefficients(caster, surf, cfg, o32, d.astype(np.float32), t, tri,
+                            np.zeros(n, np.int64))  # fmt: skip
+    assert (tri >= 0).all()
+    cross = caster.crossings(o, o + (t + 0.5)[:, None] * d)
+    eta = permittivity_table(NAMES, F_HZ)
+    power, _ = path_transmission(cross, eta, F_HZ, sheet_thickness_m=scene.sheet_thickness_table)
+    assert np.ptp(np.degrees(np.arccos(d[:, 0]))) > 50  # incidence from 0 to beyond 50 degrees
+    np.testing.assert_allclose(hits.transmitted, power, rtol=SLAB_REL)
+    assert (hits.reflected + hits.transmitted <= 1).all() and (power < 0.9).all()
+
+
 def _rays_at_a_box(n, seed, dz_min):
     """A 1.2 x 4 x 2.5 m cardboard box 0.5 m above the floor, and ``n`` rays from (0, 0, 1.7)
     m towards it at random angles (downward slopes to ``dz_min``): the scene, its surface
