@@ -196,6 +196,24 @@ def add_moments(moments, earliest, j, p, length, ca, sa, el):
 
 
 @_jit
+def mirror_or_through(mirror, px, py, pz, dx, dy, dz, sx, sy, sz, chord, in_solid):
+    """Where a ray goes on from the hit point ``p`` (local frame) with direction ``d``:
+    mirrored about the side's unit normal ``s`` and stepped off the surface, or straight on
+    through (past the ``chord`` to a solid's exit, or the sheet). Returns the new point and
+    direction, the surfaces met (1; 2 through a solid: its far face too) and the extra path
+    length (metres: the chord inside a solid)."""
+    if mirror:
+        dn = dx * sx + dy * sy + dz * sz
+        dx, dy, dz = dx - 2 * dn * sx, dy - 2 * dn * sy, dz - 2 * dn * sz
+        return px + OFFSET * sx, py + OFFSET * sy, pz + OFFSET * sz, dx, dy, dz, 1, 0.0
+    step = chord + OFFSET
+    px, py, pz = px + step * dx, py + step * dy, pz + step * dz
+    if in_solid:
+        return px, py, pz, dx, dy, dz, 2, chord
+    return px, py, pz, dx, dy, dz, 1, 0.0
+
+
+@_jit
 def forward_step(
     o, d, t, tri, u, v, w, launch_w, path, depth, plane_b, counted, diffuse, rand,
     point, side, r_pow, t_pow, chord, back, material, solid, scattering, plane, image_order,
@@ -248,24 +266,15 @@ def forward_step(
         is_spec = x < spec
         is_diff = (not is_spec) and x < spec + diff
         on_plane = plane[tr]
-        nplane = plane_b[i]
-        extra_depth = 1
-        extra_path = 0.0
-        if is_spec:
-            dn = dx * sx + dy * sy + dz * sz
-            dx, dy, dz = dx - 2 * dn * sx, dy - 2 * dn * sy, dz - 2 * dn * sz
-            px, py, pz = px + OFFSET * sx, py + OFFSET * sy, pz + OFFSET * sz
-            if on_plane:
-                nplane += 1
-        elif is_diff:
+        nplane = plane_b[i] + (1 if is_spec and on_plane else 0)
+        if is_diff:
             dx, dy, dz = lambertian(sx, sy, sz, rand[2, i], rand[3, i])
             px, py, pz = px + OFFSET * sx, py + OFFSET * sy, pz + OFFSET * sz
+            extra_depth, extra_path = 1, 0.0
         else:
-            step = ch + OFFSET
-            px, py, pz = px + step * dx, py + step * dy, pz + step * dz
-            if solid[tr] >= 0:
-                extra_depth = 2
-                extra_path = ch
+            px, py, pz, dx, dy, dz, extra_depth, extra_path = mirror_or_through(
+                is_spec, px, py, pz, dx, dy, dz, sx, sy, sz, ch, solid[tr] >= 0
+            )
         out_o[k, 0], out_o[k, 1], out_o[k, 2] = px, py, pz
         out_d[k, 0], out_d[k, 1], out_d[k, 2] = dx, dy, dz
         out_w[k] = nw
@@ -336,19 +345,9 @@ def gather_step(
         x = rand[i]
         if x >= spec + tp:
             continue
-        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
-        extra_depth = 1
-        extra_path = 0.0
-        if x < spec:
-            dn = dx * sx + dy * sy + dz * sz
-            dx, dy, dz = dx - 2 * dn * sx, dy - 2 * dn * sy, dz - 2 * dn * sz
-            px, py, pz = px + OFFSET * sx, py + OFFSET * sy, pz + OFFSET * sz
-        else:
-            step = ch + OFFSET
-            px, py, pz = px + step * dx, py + step * dy, pz + step * dz
-            if solid[tr] >= 0:
-                extra_depth = 2
-                extra_path = ch
+        px, py, pz, dx, dy, dz, extra_depth, extra_path = mirror_or_through(
+            x < spec, px, py, pz, d[i, 0], d[i, 1], d[i, 2], sx, sy, sz, ch, solid[tr] >= 0
+        )
         out_o[k, 0], out_o[k, 1], out_o[k, 2] = px, py, pz
         out_d[k, 0], out_d[k, 1], out_d[k, 2] = dx, dy, dz
         out_w[k] = w[i]
