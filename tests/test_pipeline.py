@@ -136,3 +136,32 @@ def test_refuses_a_foreign_non_empty_directory(tmp_path, tiny):
         generate_dataset(tiny, tmp_path)
     generate_dataset(tiny, tmp_path, overwrite=True)
     assert (tmp_path / "notes.txt").read_text() == "mine"  # overwrite deletes only whgen files
+
+
+#: Memory a task keeps (MB): above loky's 300 MB leak guard, so the worker is replaced.
+HELD_MB = 360
+_held = []
+
+
+def _hold_memory(i):
+    """A task of over a second (loky checks a worker's memory at most once a second, against
+    its size after the first task) whose process keeps HELD_MB more after it returns (as a
+    radio worker keeps its scene, photon maps and compiled loops)."""
+    import time
+
+    _held.append(np.ones(HELD_MB * 2**20 // 8))
+    time.sleep(1.1)
+    return i
+
+
+@pytest.mark.slow
+def test_replacing_a_big_worker_is_not_a_warning_to_the_user(recwarn):
+    """joblib's pool replaces a worker whose memory grew by 300 MB and warns when tasks are
+    waiting: routine for radio workers, so whgen's local backend keeps it quiet, and every
+    task still runs once."""
+    pytest.importorskip("psutil")  # loky's leak guard needs it
+    from warehouse_gen.pipeline import run_tasks
+
+    done = sorted(run_tasks(_hold_memory, [(i,) for i in range(6)], workers=2))
+    assert done == list(range(6))
+    assert not [w for w in recwarn if "A worker stopped" in str(w.message)]

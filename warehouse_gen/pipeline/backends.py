@@ -50,15 +50,27 @@ def runs_in_process(
     return backend == "local" and not scheduler and (workers == 1 or n_tasks <= 1)
 
 
+#: joblib's process pool (loky, with psutil installed) replaces a worker whose memory grew by
+#: 300 MB since it started, as a leak guard, and warns when tasks are waiting. A radio worker
+#: holds that much by design (a 128 px map's Embree scene, photon maps and compiled loops:
+#: about 500 MB), so the replacement after a shard is routine (a second of start-up against
+#: minutes of maps) and the warning would only alarm.
+LOKY_REPLACED_WORKER = "A worker stopped while some jobs were given to the executor"
+
+
 def _local(fn, tasks, workers):
     if runs_in_process(len(tasks), workers=workers):
         for args in tasks:
             yield fn(*args)
         return
+    import warnings
+
     from joblib import Parallel, delayed
 
     parallel = Parallel(n_jobs=min(workers, len(tasks)), return_as="generator_unordered")
-    yield from parallel(delayed(fn)(*args) for args in tasks)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=LOKY_REPLACED_WORKER, category=UserWarning)
+        yield from parallel(delayed(fn)(*args) for args in tasks)
 
 
 def _dask(fn, tasks, workers, scheduler):
