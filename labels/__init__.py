@@ -53,10 +53,10 @@ __all__ = [
     "check_lights",
     "check_radio_inputs",
     "free_space_path_gain",
-    "wavelength_m",
     "get_material",
     "label_illumination",
     "label_temperature",
     "receiver_points",
     "room_planes",
+    "wavelength_m",
 ]

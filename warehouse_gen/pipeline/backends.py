@@ -51,7 +51,7 @@ def runs_in_process(
 
 
 #: joblib's process pool (loky, with psutil installed) replaces a worker whose memory grew by
-#: 300 MB since it started, as a leak guard, and warns when tasks are waiting. A radio worker
+#: 300 MB after its first task, as a leak guard, and warns when tasks are waiting. A radio worker
 #: holds that much by design (a 128 px map's Embree scene, photon maps and compiled loops:
 #: about 500 MB), so the replacement after a shard is routine (a second of start-up against
 #: minutes of maps) and the warning would only alarm.

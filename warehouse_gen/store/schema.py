@@ -31,7 +31,7 @@ TMP_SUFFIX = ".tmp"
 #: A temporary file: ``NAME.tmp-<pid>-<hex>`` (one name per writer, so that a task a cluster
 #: runs twice never has two writers in one file; see :func:`warehouse_gen.store.files.temp_path`),
 #: or the ``NAME.tmp`` of whgen versions before that.
-TMP_PATTERN = r"\.tmp(?:-\d+-[0-9a-f]+)?"
+TMP_PATTERN = re.escape(TMP_SUFFIX) + r"(?:-\d+-[0-9a-f]+)?"
 TMP_NAME = re.compile(TMP_PATTERN + "$")
 #: Files whgen owns in a dataset directory (what ``overwrite`` may delete), the ``labels/``
 #: folder besides.
