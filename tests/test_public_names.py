@@ -59,17 +59,9 @@ def _is_module(module: str) -> bool:
     return (ROOT / (module.replace(".", "/") + ".py")).is_file()
 
 
-def _owner(path: Path) -> str:
-    """The package a library file belongs to: ``labels``, ``raytrace``, or
-    ``warehouse_gen.<sub>`` (``warehouse_gen`` for its top-level modules)."""
-    parts = path.relative_to(ROOT).with_suffix("").parts
-    if parts[0] == "warehouse_gen" and len(parts) > 2:
-        return ".".join(parts[:2])
-    return parts[0]
-
-
 def _package_of(module: str) -> str:
-    """The package whose boundary ``module`` sits behind (see :func:`_owner`)."""
+    """The package whose boundary ``module`` sits behind: ``labels``, ``raytrace``, or
+    ``warehouse_gen.<sub>`` (``warehouse_gen`` for its top-level modules)."""
     parts = module.split(".")
     if parts[0] == "warehouse_gen" and len(parts) > 1 and _is_package(".".join(parts[:2])):
         return ".".join(parts[:2])
@@ -96,7 +88,7 @@ def _exported(package: str) -> set[str]:
 def problems(path: Path, white_box: bool) -> list[str]:
     rel = path.relative_to(ROOT).as_posix()
     library = rel.split("/")[0] in PACKAGES
-    owner = _owner(path) if library else None
+    owner = _package_of(".".join(path.relative_to(ROOT).with_suffix("").parts)) if library else None
     out = []
     for line, module, names in _imports(path):
         if library and _package_of(module) == owner:
@@ -111,7 +103,8 @@ def problems(path: Path, white_box: bool) -> list[str]:
                 package = module.rsplit(".", 1)[0]
                 out.append(f"{where}: imports the module {module}; import from {package}")
         elif module != "warehouse_gen":
-            missing = [n for n in names if n not in _exported(module) and n != "*"]
+            exported = _exported(module)
+            missing = [n for n in names if n not in exported and n != "*"]
             missing = [n for n in missing if not _is_package(f"{module}.{n}")]
             modules = [n for n in missing if _is_module(f"{module}.{n}")]
             if modules and not white_box:
