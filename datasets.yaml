@@ -1,13 +1,13 @@
 # whgen dataset presets.
 #
-# Every preset is a partial DatasetConfig (warehouse_gen/config.py): keys left out take the
+# Every preset is a partial DatasetConfig (warehouse_gen/config/): keys left out take the
 # defaults, which describe the MapViT paper's 50 m x 50 m x 8 m warehouse (8 rows of
 # back-to-back steel racks, 2 x 7 bays, 4 levels, 3.5 m aisles, a 4 m central cross corridor,
 # goods of cardboard/wood/metal whose fill follows a 60 s sinusoid, people, AGVs and forklifts).
 # Override any key on the command line: `whgen scenes --preset quickstart racks.rows=6`.
 # `labels` name the label sets `whgen label DIR` builds when run without options (radio:
 # transmitters `corner` = (1, 1) m or `center`, 0.5 m under the ceiling, 5 dBm, 3.5 GHz;
-# light: four lamps along the central corridor; heat: three sources; see the README).
+# light: four lamps along the central corridor; heat: three sources; see docs/light-heat.md).
 # `whgen presets` lists these with their descriptions. Loaded with yaml.safe_load only.
 
 presets:

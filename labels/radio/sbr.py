@@ -1,7 +1,8 @@
 """Shoot-and-bounce (SBR): the forward rays of the Monte-Carlo part.
 
-Rays leave the transmitter on a randomly rotated spherical Fibonacci lattice, each carrying the
-solid angle ``4 pi / N`` of power (antenna gain included). At each surface a ray meets, the
+Rays leave the transmitter on a randomly rotated spherical Fibonacci lattice, each carrying
+``1 / N`` of the transmit power (times the antenna gain in its direction; the solid angle
+``4 pi / N``). At each surface a ray meets, the
 power splits three ways (:mod:`labels.radio.interactions`): specular reflection, diffuse
 scattering into the Lambertian lobe, transmission straight through the slab or solid. The ray
 samples one branch with probability proportional to its power and its weight is multiplied by

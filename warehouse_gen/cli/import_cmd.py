@@ -27,8 +27,8 @@ from .options import overwrite_option, translate_errors
     "--up",
     type=click.Choice(list(UP_ROTATIONS)),
     default=None,
-    help="The file's up axis (default: y for glTF, as its specification says; z for PLY and "
-    "OBJ). whgen's own exports say theirs, and a contradicting --up is refused.",
+    help="The file's up axis (default: y for glTF, as its specification says; z for PLY, OBJ "
+    "and Mitsuba XML). whgen's own exports say theirs, and a contradicting --up is refused.",
 )
 @click.option(
     "--materials",
