@@ -113,7 +113,8 @@ def test_dask_cluster_gives_the_same_dataset(tmp_path, presets):
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path, monkeypatch):
     pytest.importorskip("distributed")
-    monkeypatch.setattr("warehouse_gen.pipeline.backends.SCHEDULER_TIMEOUT_S", 1)  # nobody listens
+    # nobody listens: refused at once, so a quarter second of retries is plenty
+    monkeypatch.setattr("warehouse_gen.pipeline.backends.SCHEDULER_TIMEOUT_S", 0.25)
     with pytest.raises(WhgenError, match="cannot reach the Dask scheduler"):
         generate_dataset(tiny_config(), tmp_path / "x", scheduler=f"tcp://127.0.0.1:{free_port()}")
 

@@ -58,7 +58,9 @@ def presets_file_module(tmp_path_factory):
     from tests.conftest import FIXTURE_GATHER_RAYS, TINY
 
     path = tmp_path_factory.mktemp("presets") / "presets.yaml"
-    body = dict(TINY, labels={"radio": {"kind": "radio", "sbr_rays": 5000,
+    # few rays, no diffraction: the exports and pictures need labels of every kind, not
+    # converged ones
+    body = dict(TINY, labels={"radio": {"kind": "radio", "sbr_rays": 5000, "diffraction": False,
                                         "gather_rays": FIXTURE_GATHER_RAYS}})  # fmt: skip
     path.write_text(yaml.safe_dump({"presets": {"tiny": body}}))
     return path

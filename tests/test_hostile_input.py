@@ -24,8 +24,8 @@ from warehouse_gen.pipeline import generate_dataset
 
 from .conftest import FIXTURE_GATHER_RAYS, TINY, assert_handled, tiny_config
 
-#: Few rays: labelling here only has to succeed or fail.
-FAST = ["sbr_rays=1000", f"gather_rays={FIXTURE_GATHER_RAYS}"]
+#: Few rays, no diffraction: labelling here only has to succeed or fail.
+FAST = ["sbr_rays=1000", f"gather_rays={FIXTURE_GATHER_RAYS}", "diffraction=false"]
 
 #: Examples per fuzz test (derandomised: the same cases every run).
 FUZZ_EXAMPLES = int(os.environ.get("WHGEN_FUZZ_EXAMPLES", "150"))

@@ -15,8 +15,9 @@ from warehouse_gen.store import read_manifest, sha256_file
 
 from .conftest import FIXTURE_GATHER_RAYS, assert_handled, files_of, tiny_config
 
-#: Few rays: these tests check the pipeline, not converged maps.
-FAST = ["sbr_rays=5000", f"gather_rays={FIXTURE_GATHER_RAYS}"]
+#: Few rays and no diffraction (a third of a tiny map's cost): these tests check the pipeline,
+#: not converged maps; the radio tiers check the physics on their own scenes.
+FAST = ["sbr_rays=5000", f"gather_rays={FIXTURE_GATHER_RAYS}", "diffraction=false"]
 
 
 @pytest.fixture

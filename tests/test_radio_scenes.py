@@ -62,7 +62,9 @@ def test_metal_box_shadows_more_than_cardboard():
     """Floor only (no walls to reflect around the box): the box's material decides."""
     tx = Transmitter((2.0, 5.0, 1.5))
     grid = GridSpec(10.0, 4.5, 0.5, nx=6, ny=2)  # receivers right behind the box
-    cfg = RadioConfig()
+    # the direct path through the box and the diffraction round it decide here; a twentieth of
+    # the default forward rays (which mostly leave this open scene upwards) is enough
+    cfg = RadioConfig(sbr_rays=100_000)
     free = label_radio(room_with_box(None, walls=False), tx, grid, cfg).rss_dbm
     metal = label_radio(room_with_box(1, walls=False), tx, grid, cfg).rss_dbm
     card = label_radio(room_with_box(2, walls=False), tx, grid, cfg).rss_dbm
@@ -298,6 +300,8 @@ def test_monte_carlo_part_converges_between_seeds(warehouse):
 
 def test_signal_is_strongest_near_the_transmitter(warehouse):
     scene, grid = warehouse
+    # the corner against the far corner holds at any resolution: a quarter of the default cells
+    grid = GridSpec(grid.x_min_m, grid.y_min_m, 2 * grid.cell_size_m, grid.nx // 2, grid.ny // 2)
     m = label_radio(scene, Transmitter((1.0, 1.0, 7.5)), grid, RadioConfig(sbr_rays=0))
     q = grid.ny // 4
     corner = np.nanmedian(m.rss_dbm[:q, :q])

@@ -40,7 +40,7 @@ DRAWS = {
     "heat_sources": {"count": [1, 3], "power_w_per_m": [20.0, 100.0]},
 }
 LABELS = {
-    "tx": {"tx": ["scene"], "antenna": "isotropic", "sbr_rays": 0},
+    "tx": {"tx": ["scene"], "antenna": "isotropic", "sbr_rays": 0, "diffraction": False},
     "light": {"kind": "light", "lights": "scene"},
     "heat": {"kind": "heat", "sources": "scene"},
 }

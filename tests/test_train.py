@@ -206,7 +206,8 @@ def test_delay_spread_is_a_fourth_task(dataset, tmp_path):
     generate_dataset(tiny_config(sequences={"scenes": 2, "frames": 2, "test_fraction": 0.5},
                                  render={"resolution": 32}), plain)  # fmt: skip
     label_dataset(plain, resolve_label_sets(read_manifest(plain), name="radio",
-                                            overrides=["sbr_rays=1000", "channel=false"]))  # fmt: skip
+                                            overrides=["sbr_rays=1000", "channel=false",
+                                                       "diffraction=false"]))  # fmt: skip
     bad = r.invoke(main, ["train", str(plain), "--task", "delay_spread", "--model", "cnn",
                           "--out", str(tmp_path / "x.pt")])  # fmt: skip
     assert bad.exit_code == 2 and "with delay_spread_s maps (channel=true)" in bad.output
