@@ -11,7 +11,6 @@ from scipy.special import erfc
 
 from labels.electromagnetics import slab_coefficients, unpolarised_power, wavelength_m
 from labels.materials import MATERIALS
-from labels.radio.interactions import er_split, lambertian_directions, slab_power
 from labels.radio.knife_edges import (
     guarded_multi_edge_field,
     multi_edge_field,
@@ -44,8 +43,13 @@ LUEBBERS_ABS = 2e-6
 KIRCHHOFF_SCREEN_DB = 0.05
 #: A concave knife-edge profile against its converged value (20.3905 dB).
 CONVERGED_DB = 0.01
-#: Mean cos(theta) of 200 000 Lambertian directions against 2/3 (about 4 standard errors).
-LAMBERT_MEAN_COS_ABS = 2e-3
+#: Lambertian directions drawn per test; their mean cos(theta) against 2/3 (about 5 standard
+#: errors, sqrt(1/18 / n)), and the Kolmogorov-Smirnov distance of cos^2(theta) and of the
+#: azimuth from the uniform law (the 0.1 % critical value is 1.95 / sqrt(n) = 0.0087; a
+#: uniform hemisphere instead of the cosine lobe gives sup |sqrt(x) - x| = 0.25 for cos^2).
+LAMBERT_DRAWS = 50_000
+LAMBERT_MEAN_COS_ABS = 5e-3
+LAMBERT_KS = 0.0087
 #: Uniform points per photon patch against the mean (equal areas; 400 000 points).
 PATCH_COUNT_REL = 0.05
 #: The radiance table against the photons summed by hand (the same float64 sums).
@@ -237,9 +241,12 @@ def test_a_concave_profile_is_evaluated_with_enough_nodes():
 # --- interactions ------------------------------------------------------------------------
 def test_energy_is_never_created_at_an_interaction():
     """For random materials, thicknesses, angles and scattering coefficients: specular +
-    diffuse + transmitted <= incident (P.2040 slab, effective-roughness split), in the numpy
-    formulas and in the compiled loop."""
-    from labels.radio import kernels
+    diffuse + transmitted <= incident, for the slab powers the rays use (compiled, angle parts
+    tabulated) split as the loops split them (``surface_power.split_power``, the effective-roughness
+    model: the split moves reflected power between specular and diffuse and creates none);
+    the P.2040 formulas the direct path evaluates obey the same bound. (That the loops carry
+    on exactly what the split keeps: tests/test_multipath_scenes.py.)"""
+    from labels.radio import surface_power
 
     rng = np.random.default_rng(0)
     names = [n for n in MATERIALS if MATERIALS[n].f_max_ghz >= 3.5]
@@ -247,15 +254,17 @@ def test_energy_is_never_created_at_an_interaction():
     thickness = rng.uniform(1e-3, 3.0, 4000)
     cos = rng.uniform(0, 1, 4000)
     s = rng.uniform(0, 1, 4000)
-    r_pow, t_pow = slab_power(eta, thickness, cos, F_HZ)
-    spec, diff = er_split(r_pow, s)
-    assert (spec + diff + t_pow <= 1 + ENERGY_SLACK_REL).all()
-    assert (spec >= 0).all() and (diff >= 0).all() and (t_pow >= 0).all()
-    assert np.allclose(spec + diff, r_pow)
+    (r_te, r_tm), (t_te, t_tm) = slab_coefficients(eta, thickness, cos, F_HZ)
+    r_exact, t_exact = unpolarised_power(r_te, r_tm), unpolarised_power(t_te, t_tm)
+    assert (r_exact + t_exact <= 1 + ENERGY_SLACK_REL).all()
     k = 2 * np.pi / LAM
-    compiled = np.array([kernels.slab_power_tabulated(slab_table(e)[None], 0, t, c, k)
+    compiled = np.array([surface_power.slab_power_tabulated(slab_table(e)[None], 0, t, c, k)
                          for e, t, c in zip(eta[:500], thickness, cos)])  # fmt: skip
-    assert (compiled.sum(axis=1) <= 1 + ENERGY_SLACK_REL).all()
+    split = np.array([surface_power.split_power(r, t, x) for (r, t), x in zip(compiled, s)])
+    assert (split >= 0).all() and (split.sum(axis=1) <= 1 + ENERGY_SLACK_REL).all()
+    np.testing.assert_allclose(split[:, 0] + split[:, 1], compiled[:, 0], rtol=1e-14)
+    np.testing.assert_array_equal(split[:, 2], compiled[:, 1])
+    np.testing.assert_allclose(split[:, 1], s[:500] ** 2 * compiled[:, 0], rtol=1e-14)
 
 
 @pytest.mark.parametrize("name", ["cardboard", "wood", "concrete", "human_body", "glass"])
@@ -263,7 +272,7 @@ def test_the_compiled_slab_is_p2040(name):
     """The slab coefficients the rays use (compiled, angle parts tabulated) equal P.2040-3 eqs.
     (43)-(44) as the direct path computes them, thin slabs and Fabry-Perot resonances
     included."""
-    from labels.radio import kernels
+    from labels.radio import surface_power
 
     eta = MATERIALS[name].relative_permittivity(F_HZ)
     table = slab_table(eta)[None]
@@ -272,7 +281,7 @@ def test_the_compiled_slab_is_p2040(name):
     d = np.concatenate([rng.uniform(1e-4, 0.02, 1000), rng.uniform(0.02, 3.0, 1000)])
     (r_te, r_tm), (t_te, t_tm) = slab_coefficients(eta, d, cos, F_HZ)
     k = 2 * np.pi / LAM
-    got = np.array([kernels.slab_power_tabulated(table, 0, t, c, k) for c, t in zip(cos, d)])
+    got = np.array([surface_power.slab_power_tabulated(table, 0, t, c, k) for c, t in zip(cos, d)])
     r_exact, t_exact = unpolarised_power(r_te, r_tm), unpolarised_power(t_te, t_tm)
     assert np.abs(got[:, 0] - r_exact).max() < SLAB_TABLE_ABS
     assert np.abs(got[:, 1] - t_exact).max() < SLAB_TABLE_ABS
@@ -280,15 +289,28 @@ def test_the_compiled_slab_is_p2040(name):
     assert np.abs(10 * np.log10(got[seen, 1] / t_exact[seen])).max() < SLAB_TABLE_DB
 
 
-def test_lambertian_directions_follow_the_cosine_lobe():
-    """Malley's method: mean cos(theta) over the lobe is 2/3 and all directions are on the
-    normal's side (density cos(theta)/pi)."""
-    rng = np.random.default_rng(2)
-    n = np.tile([0.0, 0.6, 0.8], (200_000, 1))
-    d = lambertian_directions(n, rng.random(len(n)), rng.random(len(n)))
-    cos = d @ n[0]
-    assert np.allclose(np.linalg.norm(d, axis=1), 1)
-    assert (cos >= 0).all() and abs(cos.mean() - 2 / 3) < LAMBERT_MEAN_COS_ABS
+@pytest.mark.parametrize("normal", [(0.0, 0.6, 0.8), (0.96, 0.0, -0.28)])
+def test_lambertian_directions_follow_the_cosine_lobe(normal):
+    """The diffuse directions the forward rays take (``sampling.lambertian``, compiled;
+    Malley's method) have the cosine lobe's density cos(theta) / pi about the normal: cos^2
+    of the angle to the normal is uniform on [0, 1] (Kolmogorov-Smirnov), its mean cos is 2/3,
+    and the azimuth about the normal is uniform (both tangent frames of the sampler: normals
+    with small and large x)."""
+    from scipy.stats import kstest
+
+    from labels.radio.sampling import lambertian
+
+    s = np.array(normal)
+    u = np.random.default_rng(2).random((LAMBERT_DRAWS, 2))
+    d = np.array([lambertian(*s, a, b) for a, b in u])
+    cos = d @ s
+    assert np.allclose(np.linalg.norm(d, axis=1), 1) and (cos >= 0).all()
+    assert abs(cos.mean() - 2 / 3) < LAMBERT_MEAN_COS_ABS
+    assert kstest(cos**2, "uniform").statistic < LAMBERT_KS
+    t1 = np.cross(s, [0.0, 0.0, 1.0] if abs(s[2]) < 0.9 else [1.0, 0.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    azimuth = np.arctan2(d @ np.cross(s, t1), d @ t1)
+    assert kstest((azimuth + np.pi) / (2 * np.pi), "uniform").statistic < LAMBERT_KS
 
 
 def test_photon_patches_have_equal_areas():

@@ -21,6 +21,9 @@ LAMBERTIAN_DB = 0.5
 #: Monte-Carlo specular floor reflection (forward rays, receiver slab) against the image path,
 #: (lambda / 4 pi)^2 (1 - S^2) |R|^2 / d_image^2 (Friis over the unfolded path).
 SPECULAR_MC_DB = 0.3
+#: The least loss of a 0.2 m cardboard wall on the floor-reflected path (measured 1.8-2.3 dB),
+#: so that a slab the rays skipped or doubled would show against SPECULAR_MC_DB.
+SLAB_SEEN_DB = 1.0
 #: Rays through a box against the direct path's transmission, both ITU-R P.2040-3 eqs.
 #: (43)-(44): the rays' kernel interpolates the angle-only parts in a table (within 1e-5 of the
 #: formula, tests/test_multipath_physics.py), the direct path evaluates them.
@@ -28,9 +31,16 @@ SLAB_REL = 1e-4
 #: UTD around a pillar and knife edges over walls, each against the formula applied by hand.
 DIFFRACTION_DB = 0.1
 KNIFE_WALLS_DB = 0.5
-#: Reciprocity of the whole map with diffuse scattering on (Monte-Carlo, per-cell estimates):
-#: swapping the ends of every path leaves its gain unchanged (Lorentz reciprocity).
+#: Slack of the loops' power bookkeeping, as a fraction of the incident power.
+ENERGY_SLACK_REL = 1e-6
+#: Reciprocity of the whole map with diffuse scattering on (the default estimators, local mean
+#: included: the Monte-Carlo power varies little over its 2 m window): swapping the ends of
+#: every path leaves its gain unchanged (Lorentz reciprocity). The diffuse part alone, over
+#: the same four pairs: measured 0.10-0.25 dB for three pairs of seeds (per-cell estimates:
+#: 0.4-0.9 dB of noise); weighting the photons by 4 cos^2 of their incidence, a mild
+#: non-reciprocal lobe, gives 0.56-0.78 dB.
 RECIPROCITY_DB = 1.0
+DIFFUSE_RECIPROCITY_DB = 0.5
 
 F_HZ = 3.5e9
 LAM = wavelength_m(F_HZ)
@@ -91,6 +101,29 @@ def test_monte_carlo_floor_reflection_equals_the_image_path():
                      rng=np.random.default_rng(0))  # fmt: skip
     images = label_radio(scene, tx, grid, RadioConfig(direct=False, image_order=1, sbr_rays=0,
                          diffraction=False, scattering_coefficient=0.0))  # fmt: skip
+    d = mc.components_db["specular"] - images.components_db["images"]
+    assert np.median(np.abs(d)) < SPECULAR_MC_DB and np.abs(d).max() < 3 * SPECULAR_MC_DB
+
+
+def test_rays_through_a_wall_then_off_the_floor_carry_the_direct_paths_slab():
+    """A 0.2 m cardboard wall stands between the transmitter and the receivers: the floor
+    reflection that the forward rays carry through it (image_order 0, so the floor bounce is
+    theirs to score) equals the image path's, whose transmission through the wall is the
+    direct path's P.2040 slab (crossings), 5 to 20 m from the transmitter. (A lossy wall
+    works the same but needs more rays: a ray goes through with probability |T|^2 / (|R|^2 +
+    |T|^2), 2 % for 0.2 m of concrete, where 1e6 rays leave 0.7 dB of noise, unbiased.)"""
+    scene = floor_scene(boxes=[[[2.0, -30.0, 0.001], [2.2, 30.0, 8.0]]], materials=[2])
+    tx = Transmitter((0.0, 0.0, 5.0))
+    grid = GridSpec(5.0, -1.0, 1.0, nx=15, ny=2)
+    mc = label_radio(scene, tx, grid, RadioConfig(**{**ONLY_MC, "local_mean_m": 2.0},
+                     scattering_coefficient=0.0, max_depth=3, sbr_rays=1_000_000),
+                     rng=np.random.default_rng(0))  # fmt: skip
+    images = label_radio(scene, tx, grid, RadioConfig(direct=False, image_order=1, sbr_rays=0,
+                         diffraction=False, scattering_coefficient=0.0))  # fmt: skip
+    free = label_radio(floor_scene(), tx, grid, RadioConfig(direct=False, image_order=1,
+                       sbr_rays=0, diffraction=False, scattering_coefficient=0.0))  # fmt: skip
+    wall_db = images.components_db["images"] - free.components_db["images"]
+    assert (wall_db < -SLAB_SEEN_DB).all()  # the wall's slab is there to be seen
     d = mc.components_db["specular"] - images.components_db["images"]
     assert np.median(np.abs(d)) < SPECULAR_MC_DB and np.abs(d).max() < 3 * SPECULAR_MC_DB
 
@@ -161,6 +194,95 @@ def _rays_at_a_box(n, seed, dz_min):
     o32 = (o - scene.caster.local_origin_m).astype(np.float32)
     t, tri = scene.caster.intersect_local(o32, d.astype(np.float32))
     return scene, surface_table(scene, F_HZ, None), RadioConfig(), o, o32, d, t, tri
+
+
+def _first_hits(n, seed, scattering_coefficient):
+    """Rays of :func:`_rays_at_a_box` with weights, at depth 0, their first hits with
+    barycentrics, and what they meet there with every material's S set to
+    ``scattering_coefficient``: (scene, surface table, config, rays, hits, t, tri, u, v)."""
+    from labels.radio import sbr
+    from labels.radio.surfaces import surface_table
+
+    scene, _, cfg, o, o32, d, _, _ = _rays_at_a_box(n, seed=seed, dz_min=-0.8)
+    surf = surface_table(scene, F_HZ, scattering_coefficient)
+    rays = sbr.Rays.empty(n)
+    rays.origin[:], rays.direction[:] = o32, d.astype(np.float32)
+    rays.weight[:] = np.random.default_rng(seed).uniform(0.1, 1.0, n)
+    rays.launch_weight[:], rays.path_m[:] = rays.weight, 0.0
+    rays.depth[:], rays.plane_bounces[:], rays.counted[:], rays.diffuse[:] = 0, 0, False, False
+    t, tri, u, v = scene.caster.intersect_local(rays.origin, rays.direction, barycentric=True)
+    hits = sbr.coefficients(scene.caster, surf, cfg, rays.origin, rays.direction, t, tri,
+                            rays.depth, cfg.max_depth)  # fmt: skip
+    return scene, surf, cfg, rays, hits, t, tri, u, v
+
+
+@pytest.mark.parametrize("s", [0.0, 0.3, 1.0])
+def test_the_forward_loop_goes_on_with_exactly_the_power_the_surface_keeps(s):
+    """Forward rays at a cardboard box over a concrete floor, Russian roulette off: every ray
+    that hit goes on with its weight times ``|R|^2 + |T|^2`` (specular + diffuse +
+    transmitted: the effective-roughness split moves power between the first two, it creates
+    none), and the photon map gets ``weight S^2 |R|^2`` per hit (the diffuse share, whatever
+    branch the ray takes), for S = 0, 0.3 and 1."""
+    from labels.radio import kernels, sbr
+    from labels.radio.photon_map import PhotonMap
+
+    n = 300
+    scene, surf, cfg, rays, hits, t, tri, u, v = _first_hits(n, 9, s)
+    photons = PhotonMap(scene.mesh.triangles(), cfg.max_depth)
+    out = sbr.Rays.empty(n)
+    k = kernels.forward_step(
+        rays.origin, rays.direction, t, tri, u, v, rays.weight, rays.launch_weight,
+        rays.path_m, rays.depth, rays.plane_bounces, rays.counted, rays.diffuse,
+        np.random.default_rng(10).random((4, n)), hits.point, hits.side, hits.reflected,
+        hits.transmitted, hits.chord, hits.back, surf.material, surf.solid, surf.scattering,
+        surf.plane, cfg.image_order, cfg.max_depth, 0.0, 1.0, photons.splits, photons.base,
+        photons.photons, out.origin, out.direction, out.weight, out.launch_weight, out.path_m,
+        out.depth, out.plane_bounces, out.counted, out.diffuse,
+    )  # fmt: skip
+    hit = tri >= 0
+    kept = hits.reflected[hit] + hits.transmitted[hit]
+    assert k == hit.sum() > 250 and (kept <= 1 + ENERGY_SLACK_REL).all()
+    np.testing.assert_allclose(out.weight[:k], rays.weight[hit] * kept, rtol=1e-12)
+    deposited = photons.photons[..., 0].sum()
+    np.testing.assert_allclose(deposited, s**2 * (rays.weight[hit] * hits.reflected[hit]).sum(),
+                               rtol=1e-12, atol=1e-300)  # fmt: skip
+    assert out.diffuse[:k].any() == (s > 0)  # and some rays took the diffuse branch
+
+
+@pytest.mark.parametrize("s", [0.0, 0.3, 1.0])
+def test_the_gather_goes_on_with_the_probability_of_the_power_kept(s):
+    """A gather ray that meets a surface goes on (weight unchanged: Russian roulette at every
+    surface) exactly when its uniform number is below the power kept without the diffuse
+    share, ``(1 - S^2) |R|^2 + |T|^2`` (the diffuse share is what it reads from the photon
+    map there): numbers just below that threshold go on, just above it stop."""
+    from labels.radio import kernels
+    from labels.radio.photon_map import PhotonMap
+
+    n = 300
+    scene, surf, cfg, rays, hits, t, tri, u, v = _first_hits(n, 11, s)
+    photons = PhotonMap(scene.mesh.triangles(), cfg.max_depth)
+    radiance = photons.radiance_table(cfg.max_depth - 1)
+    hit = tri >= 0
+    threshold = (1 - s**2) * hits.reflected + hits.transmitted
+    went_on = []
+    for nudge in (-1e-9, 1e-9):
+        rand = np.clip(threshold + nudge, 0.0, None)
+        out_o, out_d = np.empty((n, 3), np.float32), np.empty((n, 3), np.float32)
+        out_w, out_path = np.empty(n), np.empty(n)
+        out_owner, out_depth, out_first = (np.empty(n, np.int64) for _ in range(3))
+        k = kernels.gather_step(
+            rays.origin, rays.direction, t, tri, u, v, rays.weight, np.arange(n), rays.path_m,
+            rays.depth, rand, hits.point, hits.side, hits.reflected, hits.transmitted,
+            hits.chord, surf.normal, surf.material, surf.solid, surf.scattering, cfg.max_depth,
+            photons.splits, photons.base, radiance, np.zeros(n), np.arange(n),
+            np.zeros((n, 3)), np.zeros((0, 0)), np.zeros(0), out_o, out_d, out_w, out_owner,
+            out_path, out_depth, out_first,
+        )  # fmt: skip
+        np.testing.assert_array_equal(out_w[:k], rays.weight[out_owner[:k]])
+        went_on.append(set(out_owner[:k].tolist()))
+    below, above = went_on
+    assert below == set(np.flatnonzero(hit & (threshold > 1e-9)).tolist())
+    assert above == set() and len(below) > 250
 
 
 def test_hit_coefficients_skip_rays_at_the_depth_limit_and_only_those():
@@ -296,21 +418,26 @@ def room():
 
 def test_the_map_is_reciprocal_with_diffuse_scattering_on(room):
     """Swap transmitter and receiver: the path gain (every mechanism, default scattering
-    coefficients) agrees within 1 dB in the median over pairs around the metal cabinet."""
+    coefficients) agrees within 1 dB in the median over pairs around the metal cabinet, and
+    so does its diffuse part on its own (8-12 dB below the total in these pairs, so the total
+    cannot show it), within DIFFUSE_RECIPROCITY_DB."""
     grid = GridSpec(0.0, 0.0, 0.5, nx=24, ny=16)
-    cfg = RadioConfig(local_mean_m=0.0, sbr_rays=300_000)
+    cfg = RadioConfig(sbr_rays=300_000)
     centres = receiver_points(grid, 1.5)
     a = np.array([1.25, 3.25, 1.5])  # a cell centre
     pairs = [np.array(p) for p in ([7.25, 3.25, 1.5], [7.75, 6.75, 1.5], [10.25, 1.75, 1.5],
                                    [10.75, 4.25, 1.5])]  # fmt: skip
     forward = label_radio(room, Transmitter(tuple(a)), grid, cfg, rng=np.random.default_rng(1))
-    diffs = []
+    diffs, diffuse = [], []
     for b in pairs:
         back = label_radio(room, Transmitter(tuple(b)), grid, cfg, rng=np.random.default_rng(2))
         ia, ib = grid_index(grid, a), grid_index(grid, b)
         assert np.allclose(centres[ia], a) and np.allclose(centres[ib], b)
         diffs.append(forward.path_gain_db.ravel()[ib] - back.path_gain_db.ravel()[ia])
+        diffuse.append(forward.components_db["diffuse"].ravel()[ib]
+                       - back.components_db["diffuse"].ravel()[ia])  # fmt: skip
     assert np.median(np.abs(diffs)) < RECIPROCITY_DB, diffs
+    assert np.median(np.abs(diffuse)) < DIFFUSE_RECIPROCITY_DB, diffuse
 
 
 def test_max_depth_counts_both_faces_of_a_crossed_solid(room):

@@ -1,10 +1,9 @@
 """Per-ray loops of the Monte-Carlo part, compiled with numba.
 
-The kernels do, one batch of rays at a time, what :mod:`labels.radio.interactions` states as
-vectorised formulas (the tests compare the two): :func:`hit_coefficients` computes what each
-ray meets, into arrays that :func:`forward_step` and :func:`gather_step` read to deposit and
-branch, and
-:func:`slab_tally` scores the receiver slab. Array-at-a-time numpy spends more time on the
+One batch of rays at a time: :func:`hit_coefficients` computes what each ray meets (the
+P.2040 slab or Fresnel powers, :mod:`labels.radio.surface_power`), into arrays that
+:func:`forward_step` and :func:`gather_step` read to split that power (``split_power``),
+deposit and branch, and :func:`slab_tally` scores the receiver slab. Array-at-a-time numpy spends more time on the
 temporaries of these few dozen operations per ray than Embree spends casting the ray; a
 compiled loop does not. Random numbers come in as arrays drawn from the caller's
 ``numpy.random.Generator``, so results do not depend on how the work is split.
@@ -23,6 +22,7 @@ import math
 import numba
 
 from .sampling import JIT_OPTIONS, lambertian, patch_side
+from .surface_power import slab_power_tabulated, split_power
 
 _jit = numba.njit(**JIT_OPTIONS)
 
@@ -30,55 +30,6 @@ _jit = numba.njit(**JIT_OPTIONS)
 OFFSET = 1e-4
 #: Cosine above which an exit face is parallel to the entry face; raytrace.crossings.PARALLEL_COS.
 PARALLEL = 0.999
-
-
-@_jit
-def slab_power_tabulated(tables, m, thickness, cos_theta, wavenumber):
-    """Unpolarised slab ``(|R|^2, |T|^2)`` of material ``m``, ITU-R P.2040-3 eqs. (43)-(44) as
-    labels.electromagnetics.slab_coefficients: ``R = R'(1 - e^{-j2q}) / (1 - R'^2 e^{-j2q})``,
-    ``T = (1 - R'^2) e^{-jq} / (1 - R'^2 e^{-j2q})``, ``q = k d sqrt(eta - sin^2 theta)``.
-
-    The parts that depend on the angle alone (``sqrt(eta - sin^2)``, the interface
-    coefficients ``R'_TE``, ``R'_TM``) are interpolated linearly in ``tables[m]`` (3, n) over
-    ``cos(theta)`` in [0, 1] (labels.radio.surfaces.slab_table), and only powers are needed,
-    so ``|a / b|^2 = |a|^2 / |b|^2``: one real exponential (and, unless the slab is thick, one
-    sine/cosine pair) per call, no complex square root, exponential or division."""
-    c = min(max(cos_theta, 0.0), 1.0)
-    n = tables.shape[2]
-    x = c * (n - 1)
-    i = min(int(x), n - 2)
-    f = x - i
-    root = tables[m, 0, i] + f * (tables[m, 0, i + 1] - tables[m, 0, i])
-    qi = max(wavenumber * thickness * root.imag, -350.0)  # metal-thick slabs give 0, not NaN
-    e1_pow = math.exp(2.0 * qi)  # |exp(-j q)|^2
-    # thick: the echo off the far face changes |R|^2 by under 1e-12, so no phase is needed
-    thick = e1_pow < 1e-12
-    e2 = 0j
-    one_e2_pow = 1.0
-    if not thick:
-        qr = wavenumber * thickness * root.real
-        decay = math.sqrt(e1_pow)
-        e1 = complex(decay * math.cos(qr), -decay * math.sin(qr))  # exp(-j q)
-        e2 = e1 * e1
-        one_e2 = 1.0 - e2
-        one_e2_pow = one_e2.real * one_e2.real + one_e2.imag * one_e2.imag
-    r_pow = 0.0
-    t_pow = 0.0
-    for pol in range(1, 3):
-        r = tables[m, pol, i] + f * (tables[m, pol, i + 1] - tables[m, pol, i])
-        rr = r * r
-        one_rr = 1.0 - rr
-        one_rr_pow = one_rr.real * one_rr.real + one_rr.imag * one_rr.imag
-        r_abs = r.real * r.real + r.imag * r.imag
-        if thick:
-            r_pow += r_abs
-            t_pow += one_rr_pow * e1_pow
-        else:
-            den = 1.0 - rr * e2
-            den_pow = den.real * den.real + den.imag * den.imag
-            r_pow += r_abs * one_e2_pow / den_pow
-            t_pow += one_rr_pow * e1_pow / den_pow
-    return 0.5 * r_pow, 0.5 * t_pow
 
 
 @_jit
@@ -102,7 +53,7 @@ def hit_coefficients(o, d, t, tri, depth, depth_limit, cast_chord, cast_parallel
     wavenumber, box bounds, box flags, transmission on, max_depth). Writes the hit point
     ``point`` (float64, local frame), the unit normal on the side the ray came from ``side``,
     the unpolarised |R|^2 ``r_pow`` and |T|^2 ``t_pow`` (P.2040 slab,
-    :func:`slab_power_tabulated`; half-space Fresnel, tabulated, for opaque materials), the
+    :func:`~labels.radio.surface_power.slab_power_tabulated`; half-space Fresnel, tabulated, for opaque materials), the
     chord from a solid's entry to its exit ``chord`` (box solids from their bounds, others from
     ``cast_chord``; 0: none) and whether the ray came from behind the triangle ``back``.
 
@@ -237,10 +188,8 @@ def forward_step(
             continue
         px, py, pz = point[i, 0], point[i, 1], point[i, 2]
         sx, sy, sz = side[i, 0], side[i, 1], side[i, 2]
-        rp, tp, ch, bk = r_pow[i], t_pow[i], chord[i], back[i]
-        s2 = scattering[material[tr]] ** 2
-        spec = (1.0 - s2) * rp
-        diff = s2 * rp
+        ch, bk = chord[i], back[i]
+        spec, diff, tp = split_power(r_pow[i], t_pow[i], scattering[material[tr]])
         if diff > 0.0:  # the diffusely scattered share, whatever branch the ray takes
             ps = patch_side(tr, u[i], v[i], bk, splits, base)
             dep = depth[i]
@@ -340,8 +289,8 @@ def gather_step(
             continue
         px, py, pz = point[i, 0], point[i, 1], point[i, 2]
         sx, sy, sz = side[i, 0], side[i, 1], side[i, 2]
-        rp, tp, ch = r_pow[i], t_pow[i], chord[i]
-        spec = (1.0 - scattering[material[tr]] ** 2) * rp
+        ch = chord[i]
+        spec, _, tp = split_power(r_pow[i], t_pow[i], scattering[material[tr]])
         x = rand[i]
         if x >= spec + tp:
             continue

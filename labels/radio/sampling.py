@@ -9,8 +9,7 @@ import math
 import numba
 
 #: numba options of every compiled radio loop: cached on disk, the GIL released (threads run
-#: Monte-Carlo chunks), numpy's error model (a division by zero gives inf, as the vectorised
-#: reference in labels.radio.interactions does).
+#: Monte-Carlo chunks), numpy's error model (a division by zero gives inf, as in numpy).
 JIT_OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 _jit = numba.njit(**JIT_OPTIONS)

@@ -3,7 +3,7 @@
 Rays leave the transmitter on a randomly rotated spherical Fibonacci lattice, each carrying
 ``1 / N`` of the transmit power (times the antenna gain in its direction; the solid angle
 ``4 pi / N``). At each surface a ray meets, the
-power splits three ways (:mod:`labels.radio.interactions`): specular reflection, diffuse
+power splits three ways (:func:`labels.radio.surface_power.split_power`): specular reflection, diffuse
 scattering into the Lambertian lobe, transmission straight through the slab or solid. The ray
 samples one branch with probability proportional to its power and its weight is multiplied by
 the power kept in all (unbiased: each branch's expected weight is its power); rays below

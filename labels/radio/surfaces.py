@@ -6,9 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from labels.electromagnetics import fresnel_reflection, unpolarised_power
 from labels.materials import PEC_CONDUCTIVITY, get_material
-
-from .interactions import half_space_power
 
 #: Samples of the half-space reflection table over ``cos(theta)`` in [0, 1] (opaque materials:
 #: |R|^2 varies smoothly, a 1/1024 step in cosine changes it by less than 1e-3).
@@ -83,7 +82,8 @@ def surface_table(scene, frequency_hz: float, scattering_override=None) -> Surfa
         )
         opaque[mid] = mat.conductivity(frequency_hz) >= PEC_CONDUCTIVITY
     cos = np.linspace(0.0, 1.0, REFLECTION_TABLE_SIZE)
-    reflection = np.stack([half_space_power(e, cos) for e in eta])
+    # unpolarised power reflection of an air / medium interface (Fresnel, P.2040-3 R')
+    reflection = np.stack([unpolarised_power(*fresnel_reflection(e, cos)) for e in eta])
     boxes = scene.box_solids
     origin = scene.caster.local_origin_m
     return SurfaceTable(
