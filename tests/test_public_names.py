@@ -172,3 +172,63 @@ def test_the_check_finds_each_kind_of_breach(tmp_path, monkeypatch, source, expe
     f = tmp_path / "warehouse_gen" / "cli" / "x.py"
     f.write_text(source)
     assert any(expected in p for p in problems(f, white_box=False)), problems(f, white_box=False)
+
+
+#: Where library code may import what pyproject.toml's ruff config bans (``banned-api``): a
+#: per-line ``noqa`` lets ruff pass an import anywhere, this check does not.
+BANNED_HOMES = {
+    "h5py": ("warehouse_gen/store/", "warehouse_gen/loader.py"),
+    "matplotlib": ("warehouse_gen/report/pictures.py",),
+    "pickle": (),
+}
+
+
+def banned_imports(path: Path, rel: str) -> list[str]:
+    """``rel:line: imports X`` for each import of a banned module outside its homes."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            tops = [a.name.split(".")[0] for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            tops = [node.module.split(".")[0]]
+        else:
+            continue
+        for top in tops:
+            if top in BANNED_HOMES and not rel.startswith(BANNED_HOMES[top] or ("//",)):
+                homes = ", ".join(BANNED_HOMES[top]) or "nowhere"
+                out.append(f"{rel}:{node.lineno}: imports {top} (allowed in {homes})")
+    return out
+
+
+def test_banned_modules_are_imported_only_in_their_homes():
+    import tomllib
+
+    ruff = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["ruff"]["lint"]
+    assert set(ruff["flake8-tidy-imports"]["banned-api"]) == set(BANNED_HOMES)
+    found = [
+        p for f in _sources(*PACKAGES) for p in banned_imports(f, f.relative_to(ROOT).as_posix())
+    ]
+    assert not found, "\n".join(found)
+
+
+@pytest.mark.parametrize(
+    "rel, source, home",
+    [
+        ("labels/radio/sbr.py", "import h5py  # noqa: TID251\n", "warehouse_gen/store/reader.py"),
+        ("warehouse_gen/pipeline/x.py", "from h5py import File\n", "warehouse_gen/loader.py"),
+        (
+            "warehouse_gen/cli/x.py",
+            "def f():\n    import matplotlib.pyplot as plt\n",
+            "warehouse_gen/report/pictures.py",
+        ),  # fmt: skip
+        ("warehouse_gen/store/x.py", "import pickle\n", None),
+    ],
+)
+def test_the_banned_import_check_finds_each_breach(tmp_path, rel, source, home):
+    """Each banned import outside its homes is found, a noqa comment or not; in a home it
+    is not (pickle has none)."""
+    f = tmp_path / "x.py"
+    f.write_text(source)
+    assert banned_imports(f, rel), source
+    if home is not None:
+        assert not banned_imports(f, home), source

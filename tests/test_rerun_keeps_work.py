@@ -174,6 +174,24 @@ def test_scenes_again_on_a_labelled_dataset_keeps_every_label_set(labelled):
     assert label_stamps(out) == stamps  # nothing was labelled again
 
 
+def test_label_again_removes_a_killed_writers_half_shard_and_rebuilds_only_the_missing(labelled):
+    """A label shard deleted and a killed writer's half shard beside it (its temporary name):
+    ``whgen label`` again builds the missing shard, keeps the others' files, and removes the
+    half shard (the label store's own call of the temp-file cleanup)."""
+    out, _ = labelled
+    stamps = label_stamps(out)
+    victim = manifest(out)["labels"]["light"]["shards"][2]["file"]
+    (out / victim).unlink()
+    half = out / f"{victim}.tmp-123-abcd"
+    half.write_bytes(b"half a label shard")
+    relabel = run("label", out)
+    assert relabel.exit_code == 0, relabel.output
+    assert not half.exists()
+    now = label_stamps(out)
+    assert {f for f in now if now[f] != stamps[f]} == {victim}
+    assert run("verify", out).exit_code == 0
+
+
 def test_a_rebuilt_scene_shard_makes_only_its_label_shards_stale(labelled, monkeypatch):
     out, scenes = labelled
     before, stamps = manifest(out), label_stamps(out)
