@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 
@@ -46,6 +47,23 @@ class Validated:
 
     def _normalise(self):
         pass
+
+
+def refusing_renamed(cls):
+    """Class decorator (above ``@dataclass``): keys of ``cls.RENAMED`` (``{"old_key": "hint"}``,
+    settings of earlier versions) given to the constructor raise :class:`LabelConfigError` with
+    their hint, not the bare ``TypeError`` of an unknown keyword."""
+    init = cls.__init__
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        old = [k for k in kwargs if k in cls.RENAMED]
+        if old:
+            raise LabelConfigError([(k, cls.RENAMED[k]) for k in old])
+        init(self, *args, **kwargs)
+
+    cls.__init__ = __init__
+    return cls
 
 
 def position_problem(value, n: int, what: str, exact: bool = True):

@@ -331,3 +331,21 @@ def test_bad_inputs_are_named():
         Transmitter((0, 0))
     with pytest.raises(LabelConfigError, match="frequency_hz"):
         RadioConfig(frequency_hz=-1.0)
+
+
+@pytest.mark.parametrize("old", ["sbr_depth", "max_crossings"])
+def test_settings_of_earlier_versions_are_refused_with_the_new_name(old):
+    """``RadioConfig(sbr_depth=...)`` (and ``dataclasses.replace``) names ``max_depth``, as the
+    label-set key does, instead of a bare unknown-keyword TypeError."""
+    import dataclasses
+
+    from labels import LabelConfigError
+
+    with pytest.raises(
+        LabelConfigError, match=f"{old}: no longer a setting: replaced by max_depth"
+    ):
+        RadioConfig(**{old: 3})
+    with pytest.raises(LabelConfigError, match="replaced by max_depth"):
+        dataclasses.replace(RadioConfig(), **{old: 3})
+    with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
+        RadioConfig(bogus=1)

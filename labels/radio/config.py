@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from labels.antenna import PATTERNS
-from labels.errors import Validated, is_finite_number, position_problem
+from labels.errors import Validated, is_finite_number, position_problem, refusing_renamed
 
 
 def _finite(obj, names):
@@ -55,6 +56,7 @@ MAX_GATHER_RAYS = 4096
 MAX_SBR_RAYS = 50_000_000
 
 
+@refusing_renamed
 @dataclass(frozen=True)
 class RadioConfig(Validated):
     """The propagation model. Every mechanism can be switched off.
@@ -106,6 +108,15 @@ class RadioConfig(Validated):
     rss_floor_dbm: float = -120.0
     rss_max_dbm: float = -40.0
     seed: int = 0
+
+    #: Settings of earlier versions, refused with the one that replaced them (here and as
+    #: label-set keys).
+    RENAMED: ClassVar[dict[str, str]] = {
+        "sbr_depth": "no longer a setting: replaced by max_depth (surfaces a path meets, as "
+        "Sionna RT's max_depth; default 5)",
+        "max_crossings": "no longer a setting: replaced by max_depth (every path meets at most "
+        "max_depth surfaces; crossing a solid meets two)",
+    }
 
     def _problems(self):
         numbers = ("frequency_hz", "rx_height_m", "rss_floor_dbm", "rss_max_dbm", "local_mean_m")

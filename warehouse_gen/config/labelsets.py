@@ -91,13 +91,8 @@ class RadioLabelConfig(LabelSet):
     tx: tuple[str, ...] = ("corner",)
     tx_below_ceiling_m: float = 0.5
 
-    #: Keys of earlier versions, refused with the key that replaced them.
-    RENAMED = {
-        "sbr_depth": "no longer a setting: replaced by max_depth (surfaces a path meets, as "
-        "Sionna RT's max_depth; default 5)",
-        "max_crossings": "no longer a setting: replaced by max_depth (every path meets at most "
-        "max_depth surfaces; crossing a solid meets two)",
-    }
+    #: Keys of earlier versions, refused with the key that replaced them (the library's).
+    RENAMED = RadioConfig.RENAMED
 
     def _problems(self):
         if not self.tx:
