@@ -37,11 +37,11 @@ SLAB_TABLE_ABS = 1e-5
 SLAB_TABLE_DB = 0.01
 #: Kouyoumjian-Pathak's transition function against its 8-digit table (absolute).
 TRANSITION_TABLE_ABS = 1e-7
-#: Luebbers' lossy-wedge coefficients against the literature check's values (absolute, m^0.5).
+#: Luebbers' lossy-wedge coefficients against the formula written in the test (absolute, m^0.5).
 LUEBBERS_ABS = 2e-6
 #: (D_s + D_h) / 2 of a half-plane against P.526's knife-edge J(nu) (Kirchhoff screen).
 KIRCHHOFF_SCREEN_DB = 0.05
-#: A concave knife-edge profile against its converged value (20.3905 dB).
+#: A concave knife-edge profile against the same integral at 512 nodes per edge (20.3905 dB).
 CONVERGED_DB = 0.01
 #: Lambertian directions drawn per test; their mean cos(theta) against 2/3 (about 5 standard
 #: errors, sqrt(1/18 / n)), and the Kolmogorov-Smirnov distance of cos^2(theta) and of the
@@ -97,20 +97,66 @@ def test_transition_function_reference_values():
         assert abs(transition_function(x) - ref) < TRANSITION_TABLE_ABS
 
 
-def test_luebbers_concrete_corner_reference_values():
-    """Luebbers' lossy 90-degree wedge (concrete at 3.5 GHz, phi' = 45 deg, L = 2.5 m): the
-    coefficients of the literature check (R0 at phi', Rn at n pi - phi)."""
+def luebbers_by_hand(phi, phi_i, n, k, dist, eta):
+    """Luebbers' lossy-wedge coefficients ``(D_s, D_h)`` at normal incidence (beta0 = pi/2),
+    written from the papers, not from labels.radio.utd: Kouyoumjian & Pathak, Proc. IEEE
+    62(11), 1974, eqs. (25)-(26) with ``a^+-(b) = 2 cos^2((2 n pi N^+- - b) / 2)`` (``N^+-``
+    the integers nearest to ``(b +- pi) / (2 n pi)``) and ``F`` from the Fresnel integrals
+    ``C`` and ``S`` (scipy), not the Faddeeva function; the reflection-boundary terms times
+    the Fresnel coefficients of face 0 at the grazing angle ``phi_i`` and of face n at ``n pi
+    - phi`` (Luebbers, IEEE TAP 32(1), 1984, eq. 5; soft: E along the edge, TE)."""
+    from scipy.special import fresnel
+
+    def big_f(x):  # 2 j sqrt(x) e^{jx} int_sqrt(x)^inf e^{-j t^2} dt
+        z = np.sqrt(2 * x / np.pi)
+        s_z, c_z = fresnel(z)
+        tail = np.sqrt(np.pi / 2) * ((0.5 - c_z) - 1j * (0.5 - s_z))
+        return 2j * np.sqrt(x) * np.exp(1j * x) * tail
+
+    def a(b, sign):
+        big_n = np.round((b + sign * np.pi) / (2 * n * np.pi))
+        return 2 * np.cos((2 * n * np.pi * big_n - b) / 2) ** 2
+
+    def fresnel_te_tm(psi):
+        root = np.sqrt(eta - np.cos(psi) ** 2)
+        root = -root if root.imag > 0 else root
+        sp = np.sin(psi)
+        return (sp - root) / (sp + root), (eta * sp - root) / (eta * sp + root)
+
+    bm, bp = phi - phi_i, phi + phi_i
+    cot = lambda x: 1 / np.tan(x)  # noqa: E731
+    terms = [cot((np.pi + bm) / (2 * n)) * big_f(k * dist * a(bm, 1)),
+             cot((np.pi - bm) / (2 * n)) * big_f(k * dist * a(bm, -1)),
+             cot((np.pi - bp) / (2 * n)) * big_f(k * dist * a(bp, -1)),
+             cot((np.pi + bp) / (2 * n)) * big_f(k * dist * a(bp, 1))]  # fmt: skip
+    pre = -np.exp(-1j * np.pi / 4) / (2 * n * np.sqrt(2 * np.pi * k))
+    out = []
+    for pol in (0, 1):
+        r0, rn = fresnel_te_tm(phi_i)[pol], fresnel_te_tm(n * np.pi - phi)[pol]
+        out.append(pre * (terms[0] + terms[1] + r0 * terms[2] + rn * terms[3]))
+    return out
+
+
+def test_luebbers_lossy_concrete_corner_equals_the_formula_by_hand():
+    """Luebbers' lossy 90-degree wedge (concrete at 3.5 GHz, phi' = 45 deg, L = 2.5 m, both
+    sides of the shadow boundary and deep in the shadow): labels.radio.utd against the
+    formula written in this test (:func:`luebbers_by_hand`) and against the values it gave
+    when first written (0.059320 - 0.053561j, 0.086160 - 0.083848j at 250 deg)."""
     eta = MATERIALS["concrete"].relative_permittivity(F_HZ)
     k = 2 * np.pi / LAM
-    ref = {250: (0.059320 - 0.053561j, 0.086160 - 0.083848j),
-           265: (0.017775 - 0.016210j, 0.035942 - 0.036769j)}  # fmt: skip
-    for phi_deg, (ds_ref, dh_ref) in ref.items():
+    first = {250: (0.059320 - 0.053561j, 0.086160 - 0.083848j),
+             265: (0.017775 - 0.016210j, 0.035942 - 0.036769j)}  # fmt: skip
+    for phi_deg in (200, 230, 250, 265):
         phi, phi_i = np.radians(phi_deg), np.radians(45.0)
         r0s, r0h = grazing_reflection(eta, phi_i)
         rns, rnh = grazing_reflection(eta, 1.5 * np.pi - phi)
         ds = wedge_coefficient(phi, phi_i, 1.5, k, 2.5, np.pi / 2, r0s, rns)
         dh = wedge_coefficient(phi, phi_i, 1.5, k, 2.5, np.pi / 2, r0h, rnh)
-        assert abs(ds - ds_ref) < LUEBBERS_ABS and abs(dh - dh_ref) < LUEBBERS_ABS
+        ds_ref, dh_ref = luebbers_by_hand(phi, phi_i, 1.5, k, 2.5, eta)
+        assert abs(ds - ds_ref) < LUEBBERS_ABS and abs(dh - dh_ref) < LUEBBERS_ABS, phi_deg
+        if phi_deg in first:
+            assert abs(ds - first[phi_deg][0]) < LUEBBERS_ABS, phi_deg
+            assert abs(dh - first[phi_deg][1]) < LUEBBERS_ABS, phi_deg
 
 
 def test_point_source_half_plane_mean_of_soft_and_hard_is_the_knife_edge():
@@ -232,10 +278,16 @@ def test_three_high_edges_match_p526_epstein_peterson_with_cn():
 
 
 def test_a_concave_profile_is_evaluated_with_enough_nodes():
-    """An edge below its neighbours' chord (r = [10, 2, 3, 10], h = [.5, -.3, .6]): 20.39 dB
-    (the literature check's converged value), not the 32-node result (a gain)."""
-    a = multi_edge_field([[10, 2, 3, 10]], [[0.5, -0.3, 0.6]], LAM)[0]
-    assert abs(-20 * np.log10(abs(a)) - 20.3905) < CONVERGED_DB
+    """An edge below its neighbours' chord (r = [10, 2, 3, 10], h = [.5, -.3, .6]): the loss
+    the chain gives equals the same integral's converged value (512 Gauss-Legendre nodes per
+    edge: 20.3905 dB, unchanged to 1e-8 dB from 128 on), not the 32-node result (a gain of
+    21 dB)."""
+    r, h = [[10.0, 2.0, 3.0, 10.0]], [[0.5, -0.3, 0.6]]
+    converged = -20 * np.log10(abs(multi_edge_field(r, h, LAM, nodes=512)[0]))
+    assert abs(converged - 20.3905) < CONVERGED_DB
+    loss = -20 * np.log10(abs(multi_edge_field(r, h, LAM)[0]))
+    assert abs(loss - converged) < CONVERGED_DB
+    assert -20 * np.log10(abs(multi_edge_field(r, h, LAM, nodes=32)[0])) < 0
 
 
 # --- interactions ------------------------------------------------------------------------

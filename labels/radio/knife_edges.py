@@ -48,7 +48,7 @@ def single_edge_field(nu) -> np.ndarray:
     return (1 + 1j) / 2 * ((0.5 - c) - 1j * (0.5 - s))
 
 
-def multi_edge_field(spacing_m, height_m, wavelength_m: float):
+def multi_edge_field(spacing_m, height_m, wavelength_m: float, nodes: int | None = None):
     """Complex field relative to free space over knife edges in a row.
 
     Parameters
@@ -58,6 +58,9 @@ def multi_edge_field(spacing_m, height_m, wavelength_m: float):
     height_m : (p, N) float, metres
         Edge heights above the straight transmitter-receiver line (negative: below it).
     wavelength_m : float
+    nodes : int, optional
+        Gauss-Legendre nodes per edge for every path (default: :data:`NODES`, and
+        :data:`CONCAVE_NODES` for the concave profiles that need them).
 
     Returns
     -------
@@ -72,11 +75,13 @@ def multi_edge_field(spacing_m, height_m, wavelength_m: float):
         return np.ones(p, dtype=np.complex128)
     out = np.empty(p, dtype=np.complex128)
     concave = _concave(r, h)
-    for nodes, sel in ((NODES, ~concave), (CONCAVE_NODES, concave)):
+    every = np.ones(p, dtype=bool)
+    plan = ((NODES, ~concave), (CONCAVE_NODES, concave)) if nodes is None else ((nodes, every),)
+    for count, sel in plan:
         idx = np.flatnonzero(sel)
         for a in range(0, len(idx), PATH_BATCH):
             i = idx[a : a + PATH_BATCH]
-            out[i] = _chain(r[i], h[i], wavelength_m, nodes)
+            out[i] = _chain(r[i], h[i], wavelength_m, count)
     return out
 
 
