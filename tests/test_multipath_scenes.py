@@ -11,9 +11,10 @@ from labels.materials import MATERIALS, opaque_ids, permittivity_table
 from labels.radio import RadioConfig, Transmitter, label_radio
 from labels.radio.knife_edges import multi_edge_field
 from labels.radio.transmission import path_transmission
-from labels.radio.utd import grazing_reflection, wedge_coefficient
 from raytrace import GridSpec
 from warehouse_gen.geometry import boxes_to_mesh
+
+from .references import luebbers_by_hand
 
 #: Diffuse power of a Lambertian floor (gather + photon map) against the surface integral of
 #: the effective-roughness Lambertian lobe, S^2 |R|^2 cos(theta_s) / pi (Degli-Esposti 2007).
@@ -353,8 +354,8 @@ def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
     """A 2 x 2 x 20 m metal pillar (no floor): receivers beside its shadow are reached only
     round its front-south vertical edge (4, -1), whose legs are clear (the other edges' legs
     cross the pillar). The component equals K-P/Luebbers with the metal's Fresnel
-    coefficients applied by hand: face 0 the front face (normal -x, running +y from the
-    edge), face n the south face, n = 1.5."""
+    coefficients, both written in the test (tests/references.py, from the papers): face 0 the
+    front face (normal -x, running +y from the edge), face n the south face, n = 1.5."""
     pillar = [[[4.0, -1.0, -10.0], [6.0, 1.0, 10.0]]]
     scene = LabelScene(boxes_to_mesh(np.array(pillar), [1]), NAMES)
     tx = Transmitter((0.0, 0.0, 1.5))
@@ -373,9 +374,7 @@ def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
         s_in, s_out = np.hypot(*v_in), np.hypot(*v_out)
         dist = s_in * s_out / (s_in + s_out)
         spec = np.sqrt(1 - metal.scattering_coefficient**2)
-        r0, rn = grazing_reflection(eta, phi_i), grazing_reflection(eta, 1.5 * np.pi - phi)
-        d_pol = [wedge_coefficient(phi, phi_i, 1.5, k, dist, np.pi / 2, spec * a, spec * b)
-                 for a, b in zip(r0, rn)]  # fmt: skip
+        d_pol = luebbers_by_hand(phi, phi_i, 1.5, k, dist, eta, scale=spec)
         power = 0.5 * sum(abs(x) ** 2 for x in d_pol)
         expect = (LAM / (4 * np.pi)) ** 2 * power / (s_in * s_out * (s_in + s_out))
         got = 10 ** (m.components_db["around_edges"].ravel()[grid_index(grid, rx)] / 10)
