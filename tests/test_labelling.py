@@ -116,9 +116,9 @@ def test_label_resumes_and_refuses_other_settings(dataset):
     )
     assert plan["todo"] == 1 and again["labels"] == first["labels"]
     assert not leftover.exists()
-    refused = run("label", dataset, "--name", "radio", "sbr_rays=6000", FAST[1])
+    refused = run("label", dataset, "--name", "radio", "sbr_rays=6000", *FAST[1:])
     assert refused.exit_code == 1 and "--overwrite" in refused.output
-    ok = run("label", dataset, "--name", "radio", "sbr_rays=6000", FAST[1], "--overwrite")
+    ok = run("label", dataset, "--name", "radio", "sbr_rays=6000", *FAST[1:], "--overwrite")
     assert ok.exit_code == 0
     assert read_manifest(dataset)["labels"]["radio"]["radio_config"]["sbr_rays"] == 6000
 

@@ -244,9 +244,12 @@ def test_the_forward_loop_goes_on_with_exactly_the_power_the_surface_keeps(s):
     kept = hits.reflected[hit] + hits.transmitted[hit]
     assert k == hit.sum() > 250 and (kept <= 1 + ENERGY_SLACK_REL).all()
     np.testing.assert_allclose(out.weight[:k], rays.weight[hit] * kept, rtol=1e-12)
-    deposited = photons.photons[..., 0].sum()
-    np.testing.assert_allclose(deposited, s**2 * (rays.weight[hit] * hits.reflected[hit]).sum(),
-                               rtol=1e-12, atol=1e-300)  # fmt: skip
+    # each hit's diffuse share on the patch side it hit, at depth 0 (rays that met no surface yet)
+    expect = np.zeros(photons.photons.shape[1])
+    sides = photons.patch_side(tri[hit], u[hit], v[hit], hits.back[hit])
+    np.add.at(expect, sides, s**2 * rays.weight[hit] * hits.reflected[hit])
+    np.testing.assert_allclose(photons.photons[0, :, 0], expect, rtol=1e-12, atol=1e-300)
+    assert not photons.photons[1:].any() and ((expect > 0).sum() > 10) == (s > 0)
     assert out.diffuse[:k].any() == (s > 0)  # and some rays took the diffuse branch
 
 

@@ -13,6 +13,12 @@ Conventions: rays in the caster's local float32 frame; table arrays as in
 arrays: with a dozen, numba reference-counts and zeroes them on every call, which cost more
 than the arithmetic. The same holds for a tuple of arrays unpacked inside a loop, and for
 arrays handed to a helper inlined into it: unpack once, before the loop.
+
+numba's on-disk cache (``cache=True``) checks only the timestamp of the file that defines a
+function, not of the files its callees come from: after editing :mod:`labels.radio.sampling`
+or :mod:`labels.radio.surface_power` alone, the loops here would run their old cached builds.
+Clear the cache (``find labels raytrace -name '*.nb[ic]' -delete``) or touch this file. (An
+installed or upgraded whgen writes every file anew, so users never meet this.)
 """
 
 from __future__ import annotations
