@@ -91,18 +91,29 @@ def grid_index(grid, point):
     return row * grid.nx + col
 
 
-def test_monte_carlo_floor_reflection_equals_the_image_path():
-    """Specular only (S = 0): the floor reflection found by forward rays and scored in the
-    receiver slab equals the image method's, 5 to 20 m from the transmitter."""
-    scene = floor_scene()
+#: The deterministic first-order floor reflection alone (the image method's path).
+IMAGES_ONLY = dict(direct=False, image_order=1, sbr_rays=0, diffraction=False,
+                   scattering_coefficient=0.0)  # fmt: skip
+
+
+def floor_reflection_db(scene, max_depth, sbr_rays):
+    """A transmitter 5 m over the floor, receivers 1.5 m high 5 to 20 m out: the specular
+    part the forward rays carry (image_order 0: the floor bounce is theirs to score, S = 0)
+    and the image method's floor path, each (2, 15) dB."""
     tx = Transmitter((0.0, 0.0, 5.0))
     grid = GridSpec(5.0, -1.0, 1.0, nx=15, ny=2)
     mc = label_radio(scene, tx, grid, RadioConfig(**{**ONLY_MC, "local_mean_m": 2.0},
-                     scattering_coefficient=0.0, max_depth=1, sbr_rays=2_000_000),
+                     scattering_coefficient=0.0, max_depth=max_depth, sbr_rays=sbr_rays),
                      rng=np.random.default_rng(0))  # fmt: skip
-    images = label_radio(scene, tx, grid, RadioConfig(direct=False, image_order=1, sbr_rays=0,
-                         diffraction=False, scattering_coefficient=0.0))  # fmt: skip
-    d = mc.components_db["specular"] - images.components_db["images"]
+    images = label_radio(scene, tx, grid, RadioConfig(**IMAGES_ONLY))
+    return mc.components_db["specular"], images.components_db["images"]
+
+
+def test_monte_carlo_floor_reflection_equals_the_image_path():
+    """Specular only (S = 0): the floor reflection found by forward rays and scored in the
+    receiver slab equals the image method's, 5 to 20 m from the transmitter."""
+    mc, images = floor_reflection_db(floor_scene(), max_depth=1, sbr_rays=2_000_000)
+    d = mc - images
     assert np.median(np.abs(d)) < SPECULAR_MC_DB and np.abs(d).max() < 3 * SPECULAR_MC_DB
 
 
@@ -114,18 +125,10 @@ def test_rays_through_a_wall_then_off_the_floor_carry_the_direct_paths_slab():
     works the same but needs more rays: a ray goes through with probability |T|^2 / (|R|^2 +
     |T|^2), 2 % for 0.2 m of concrete, where 1e6 rays leave 0.7 dB of noise, unbiased.)"""
     scene = floor_scene(boxes=[[[2.0, -30.0, 0.001], [2.2, 30.0, 8.0]]], materials=[2])
-    tx = Transmitter((0.0, 0.0, 5.0))
-    grid = GridSpec(5.0, -1.0, 1.0, nx=15, ny=2)
-    mc = label_radio(scene, tx, grid, RadioConfig(**{**ONLY_MC, "local_mean_m": 2.0},
-                     scattering_coefficient=0.0, max_depth=3, sbr_rays=1_000_000),
-                     rng=np.random.default_rng(0))  # fmt: skip
-    images = label_radio(scene, tx, grid, RadioConfig(direct=False, image_order=1, sbr_rays=0,
-                         diffraction=False, scattering_coefficient=0.0))  # fmt: skip
-    free = label_radio(floor_scene(), tx, grid, RadioConfig(direct=False, image_order=1,
-                       sbr_rays=0, diffraction=False, scattering_coefficient=0.0))  # fmt: skip
-    wall_db = images.components_db["images"] - free.components_db["images"]
-    assert (wall_db < -SLAB_SEEN_DB).all()  # the wall's slab is there to be seen
-    d = mc.components_db["specular"] - images.components_db["images"]
+    mc, images = floor_reflection_db(scene, max_depth=3, sbr_rays=1_000_000)
+    _, free = floor_reflection_db(floor_scene(), max_depth=1, sbr_rays=0)
+    assert (images - free < -SLAB_SEEN_DB).all()  # the wall's slab is there to be seen
+    d = mc - images
     assert np.median(np.abs(d)) < SPECULAR_MC_DB and np.abs(d).max() < 3 * SPECULAR_MC_DB
 
 
