@@ -3,9 +3,9 @@
 One batch of rays at a time: :func:`hit_coefficients` computes what each ray meets (the
 P.2040 slab or Fresnel powers, :mod:`labels.radio.surface_power`), into arrays that
 :func:`forward_step` and :func:`gather_step` read to split that power (``split_power``),
-deposit and branch, and :func:`slab_tally` scores the receiver slab. Array-at-a-time numpy spends more time on the
-temporaries of these few dozen operations per ray than Embree spends casting the ray; a
-compiled loop does not. Random numbers come in as arrays drawn from the caller's
+deposit and branch, and :func:`slab_tally` scores the receiver slab. Array-at-a-time numpy
+spends more time on the temporaries of these few dozen operations per ray than Embree spends
+casting the ray; a compiled loop does not. Random numbers come in as arrays drawn from the caller's
 ``numpy.random.Generator``, so results do not depend on how the work is split.
 
 Conventions: rays in the caster's local float32 frame; table arrays as in
@@ -59,11 +59,13 @@ def hit_coefficients(o, d, t, tri, depth, depth_limit, cast_chord, cast_parallel
     wavenumber, box bounds, box flags, transmission on, max_depth). Writes the hit point
     ``point`` (float64, local frame), the unit normal on the side the ray came from ``side``,
     the unpolarised |R|^2 ``r_pow`` and |T|^2 ``t_pow`` (P.2040 slab,
-    :func:`~labels.radio.surface_power.slab_power_tabulated`; half-space Fresnel, tabulated, for opaque materials), the
-    chord from a solid's entry to its exit ``chord`` (box solids from their bounds, others from
-    ``cast_chord``; 0: none) and whether the ray came from behind the triangle ``back``.
+    :func:`~labels.radio.surface_power.slab_power_tabulated`; half-space Fresnel, tabulated,
+    for opaque materials), the chord from a solid's entry to its exit ``chord`` (box solids
+    from their bounds, others from ``cast_chord``; 0: none) and whether the ray came from
+    behind the triangle ``back``.
 
-    The one home of the per-hit physics; :func:`forward_step` and :func:`gather_step` read its
+    The one home of the per-hit geometry (what a ray meets; the split of its power:
+    :func:`~labels.radio.surface_power.split_power`); :func:`forward_step` and :func:`gather_step` read its
     arrays. ``surfaces`` is unpacked once, outside the loop: unpacked per ray (or passed per
     ray to an inlined helper), numba reference-counts its dozen arrays on every ray, which took
     more than half of the time (93 against 222 ns per ray on a depth-2 batch of the default

@@ -2,10 +2,10 @@
 
 Rays leave the transmitter on a randomly rotated spherical Fibonacci lattice, each carrying
 ``1 / N`` of the transmit power (times the antenna gain in its direction; the solid angle
-``4 pi / N``). At each surface a ray meets, the
-power splits three ways (:func:`labels.radio.surface_power.split_power`): specular reflection, diffuse
-scattering into the Lambertian lobe, transmission straight through the slab or solid. The ray
-samples one branch with probability proportional to its power and its weight is multiplied by
+``4 pi / N``). At each surface a ray meets, the power splits three ways
+(:func:`labels.radio.surface_power.split_power`): specular reflection, diffuse scattering
+into the Lambertian lobe, transmission straight through the slab or solid. The ray samples
+one branch with probability proportional to its power and its weight is multiplied by
 the power kept in all (unbiased: each branch's expected weight is its power); rays below
 :data:`ROULETTE_WEIGHT` of their launch weight play Russian roulette. Depth counts the
 surfaces met, as Sionna RT's ``max_depth`` does: crossing a closed solid meets two.
