@@ -68,16 +68,22 @@ def _package_of(module: str) -> str:
     return parts[0]
 
 
-def _imports(path: Path):
-    """``(line, module, names)`` of every absolute import of our packages in ``path``."""
+def _absolute_imports(path: Path):
+    """``(line, module, names)`` of every absolute import in ``path`` (``names`` empty for a
+    plain ``import module``)."""
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            if node.module.split(".")[0] in PACKAGES:
-                yield node.lineno, node.module, [a.name for a in node.names]
+            yield node.lineno, node.module, [a.name for a in node.names]
         elif isinstance(node, ast.Import):
             for a in node.names:
-                if a.name.split(".")[0] in PACKAGES:
-                    yield node.lineno, a.name, []
+                yield node.lineno, a.name, []
+
+
+def _imports(path: Path):
+    """``(line, module, names)`` of every absolute import of our packages in ``path``."""
+    for line, module, names in _absolute_imports(path):
+        if module.split(".")[0] in PACKAGES:
+            yield line, module, names
 
 
 def _exported(package: str) -> set[str]:
@@ -186,17 +192,11 @@ BANNED_HOMES = {
 def banned_imports(path: Path, rel: str) -> list[str]:
     """``rel:line: imports X`` for each import of a banned module outside its homes."""
     out = []
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            tops = [a.name.split(".")[0] for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            tops = [node.module.split(".")[0]]
-        else:
-            continue
-        for top in tops:
-            if top in BANNED_HOMES and not rel.startswith(BANNED_HOMES[top] or ("//",)):
-                homes = ", ".join(BANNED_HOMES[top]) or "nowhere"
-                out.append(f"{rel}:{node.lineno}: imports {top} (allowed in {homes})")
+    for line, module, _ in _absolute_imports(path):
+        top = module.split(".")[0]
+        if top in BANNED_HOMES and not rel.startswith(BANNED_HOMES[top]):  # () matches nothing
+            homes = ", ".join(BANNED_HOMES[top]) or "nowhere"
+            out.append(f"{rel}:{line}: imports {top} (allowed in {homes})")
     return out
 
 

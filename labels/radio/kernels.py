@@ -5,8 +5,8 @@ P.2040 slab or Fresnel powers, :mod:`labels.radio.surface_power`), into arrays t
 :func:`forward_step` and :func:`gather_step` read to split that power (``split_power``),
 deposit and branch, and :func:`slab_tally` scores the receiver slab. Array-at-a-time numpy
 spends more time on the temporaries of these few dozen operations per ray than Embree spends
-casting the ray; a compiled loop does not. Random numbers come in as arrays drawn from the caller's
-``numpy.random.Generator``, so results do not depend on how the work is split.
+casting the ray; a compiled loop does not. Random numbers come in as arrays drawn from the
+caller's ``numpy.random.Generator``, so results do not depend on how the work is split.
 
 Conventions: rays in the caster's local float32 frame; table arrays as in
 :class:`labels.radio.surfaces.SurfaceTable`. Helpers called per ray take at most a couple of
@@ -64,12 +64,12 @@ def hit_coefficients(o, d, t, tri, depth, depth_limit, cast_chord, cast_parallel
     from their bounds, others from ``cast_chord``; 0: none) and whether the ray came from
     behind the triangle ``back``.
 
-    The one home of the per-hit geometry (what a ray meets; the split of its power:
-    :func:`~labels.radio.surface_power.split_power`); :func:`forward_step` and :func:`gather_step` read its
-    arrays. ``surfaces`` is unpacked once, outside the loop: unpacked per ray (or passed per
-    ray to an inlined helper), numba reference-counts its dozen arrays on every ray, which took
-    more than half of the time (93 against 222 ns per ray on a depth-2 batch of the default
-    warehouse, measured back to back).
+    The one home of what a ray meets at a hit (how that power splits:
+    :func:`~labels.radio.surface_power.split_power`); :func:`forward_step` and
+    :func:`gather_step` read its arrays. ``surfaces`` is unpacked once, outside the loop:
+    unpacked per ray (or passed per ray to an inlined helper), numba reference-counts its dozen
+    arrays on every ray, which took more than half of the time (93 against 222 ns per ray on a
+    depth-2 batch of the default warehouse, measured back to back).
     """
     (normal, material, solid, sheet_thickness, opaque, eta, reflection, slab_table, wavenumber,
      box_lo, box_hi, is_box, transmission, max_depth) = surfaces  # fmt: skip

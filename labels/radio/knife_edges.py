@@ -74,9 +74,11 @@ def multi_edge_field(spacing_m, height_m, wavelength_m: float, nodes: int | None
     if n_edges == 0:
         return np.ones(p, dtype=np.complex128)
     out = np.empty(p, dtype=np.complex128)
-    concave = _concave(r, h)
-    every = np.ones(p, dtype=bool)
-    plan = ((NODES, ~concave), (CONCAVE_NODES, concave)) if nodes is None else ((nodes, every),)
+    if nodes is None:
+        concave = _concave(r, h)
+        plan = ((NODES, ~concave), (CONCAVE_NODES, concave))
+    else:
+        plan = ((nodes, np.ones(p, dtype=bool)),)
     for count, sel in plan:
         idx = np.flatnonzero(sel)
         for a in range(0, len(idx), PATH_BATCH):

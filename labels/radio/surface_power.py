@@ -73,7 +73,8 @@ def split_power(r_pow, t_pow, s):
     ``|T|^2`` with the ray going on straight through (as Sionna RT does). ``|R|^2`` and
     ``|T|^2`` are unpolarised (both polarisations averaged): the P.2040-3 slab of a sheet or a
     solid's chord, or the half-space Fresnel power of an opaque material
-    (:func:`labels.radio.kernels.hit_coefficients`). The rest, ``1 - |R|^2 - |T|^2 >= 0``, is absorbed.
+    (:func:`labels.radio.kernels.hit_coefficients`). The rest, ``1 - |R|^2 - |T|^2 >= 0``, is
+    absorbed.
     """
     s2 = s**2
     return (1.0 - s2) * r_pow, s2 * r_pow, t_pow
