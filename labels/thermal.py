@@ -4,7 +4,8 @@ Finite volumes on the ``(ny, nx)`` cells (5-point stencil, harmonic-mean face co
 so an insulating cell really insulates), solved with a sparse direct factorisation (SuperLU).
 Boundaries (the room's walls): fixed temperature (Dirichlet, half a cell from the centres),
 convective (``-k dT/dn = h (T - T_amb)``) or insulated. Cells can also be held at a fixed
-temperature (``fixed``). The model is 2-D: powers are per metre of height [W/m], conductivities
+temperature (``fixed``). Cells that no conducting path joins to a wall or a fixed cell have no
+determined temperature and take a given value; a source among them is refused. The model is 2-D: powers are per metre of height [W/m], conductivities
 [W/(m K)], so temperatures are those of a horizontal slice.
 """
 
@@ -78,7 +79,20 @@ class Boundary:
     h: float = 0.0
 
 
-def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=None):
+class EnclosedSource(LabelInputError):
+    """A heat source in cells that no conducting path joins to a heat sink (no steady state);
+    ``cell`` is its ``(row, column)``."""
+
+    def __init__(self, cell):
+        self.cell = cell
+        super().__init__(
+            f"the heat source in cell (row {cell[0]}, column {cell[1]}) has no steady state: no "
+            "path of non-zero conductivity joins it to a fixed or convective wall or a fixed cell"
+        )
+
+
+def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=None,
+                      floating_value=np.nan):  # fmt: skip
     """Solve ``-div(k grad T) = q`` on a ``(ny, nx)`` grid.
 
     Parameters
@@ -91,6 +105,11 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
     boundaries : dict with keys "x0", "x1", "y0", "y1" -> Boundary
     fixed : (ny, nx) bool, optional
         Cells held at ``fixed_value`` (Dirichlet cells inside the domain).
+    floating_value : float
+        Temperature of the *floating* cells: those that no path of non-zero face conductance
+        joins to a fixed or convective wall or to a fixed cell (a zero-k cell, a pocket walled
+        in by zero-k cells, a room with insulated walls). Any constant solves their equations,
+        so they get this one. A source among them has no steady state: :class:`EnclosedSource`.
 
     Returns
     -------
@@ -137,6 +156,7 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
         "y0": (0, slice(None)),
         "y1": (ny - 1, slice(None)),
     }
+    sinks = np.zeros((ny, nx), dtype=bool)  # cells with a conductance to a wall
     for name, sel in sides.items():
         bnd = boundaries.get(name, Boundary("insulated"))
         kk = k[sel]
@@ -153,33 +173,48 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
             raise ValueError(f"unknown boundary kind {bnd.kind!r}")
         diag[sel] += g
         rhs[sel] += g * bnd.value
+        sinks[sel] |= g > 0
     A = sp.csr_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
     ) + sp.diags(diag.ravel())
     b = rhs.ravel()
-    if fixed is not None and np.asarray(fixed).any():
-        fixed = np.asarray(fixed, dtype=bool).ravel()
-        value = np.broadcast_to(np.asarray(fixed_value, dtype=np.float64), (ny, nx)).ravel()
-        free = ~fixed
+    held = np.zeros(n, dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool).ravel()
+    value = np.zeros(n)
+    if held.any():
+        value[:] = np.broadcast_to(np.asarray(fixed_value, dtype=np.float64), (ny, nx)).ravel()
+    floating = _floating(A, sinks.ravel() | held)
+    if floating.any():
+        if (q.ravel()[floating] != 0).any():
+            first = int(np.flatnonzero(floating & (q.ravel() != 0))[0])
+            raise EnclosedSource(divmod(first, nx))
+        value[floating] = floating_value
+        held = held | floating
+    if held.any():
+        free = ~held
         A_ff = A[free][:, free]
-        b_f = b[free] - A[free][:, fixed] @ value[fixed]
+        b_f = b[free] - A[free][:, held] @ value[held]
         T = value.copy()
         T[free] = _solve(A_ff, b_f)
         return T.reshape(ny, nx)
     return _solve(A, b).reshape(ny, nx)
 
 
+def _floating(A, anchored) -> np.ndarray:
+    """(n,) bool: cells in no connected component (links: non-zero off-diagonal conductances of
+    ``A``) that holds an ``anchored`` cell (a heat sink: a wall or a fixed temperature)."""
+    from scipy.sparse.csgraph import connected_components
+
+    links = A.tocsr(copy=True)
+    links.eliminate_zeros()  # a zero conductance is stored, but it is no link
+    _, component = connected_components(links, directed=False)
+    return ~np.isin(component, component[anchored])
+
+
 def _solve(A, b):
-    import scipy.sparse as sp
     import scipy.sparse.linalg as spla
 
-    # Rows with no conductance at all (isolated zero-k cells) would make A singular: pin them.
-    d = A.diagonal()
-    iso = d == 0
-    if iso.any():
-        A = A + sp.diags(iso.astype(np.float64))
-        b = np.where(iso, 0.0, b)
-    return spla.spsolve(A.tocsc(), b, permc_spec="COLAMD")
+    # SuperLU, as documented (spsolve would take UMFPACK where scikit-umfpack is installed)
+    return spla.spsolve(A.tocsc(), b, permc_spec="COLAMD", use_umfpack=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -210,16 +245,27 @@ def label_temperature(
     )
     k = np.where(solid, config.k_obstacle_w_m_k, config.k_air_w_m_k)
     q = np.zeros(grid.shape)
+    cells = []
     for s in sources:
         col = int(np.floor((s.position_m[0] - grid.x_min_m) / grid.cell_size_m))
         row = int(np.floor((s.position_m[1] - grid.y_min_m) / grid.cell_size_m))
         if not (0 <= col < grid.nx and 0 <= row < grid.ny):
             raise LabelInputError(f"heat source at {s.position_m} m is outside the grid")
         q[row, col] += s.power_w_per_m
+        cells.append((row, col))
     if config.boundary == "insulated" and q.any():
         raise LabelInputError("an insulated room with heat sources has no steady state")
     wall = Boundary(config.boundary, config.ambient_c, config.h_convective_w_m2_k)
-    T = solve_steady_heat(k, q, grid.cell_size_m, dict.fromkeys(("x0", "x1", "y0", "y1"), wall))
+    try:  # cells that no conducting path joins to the walls (walled in by k = 0) stay at ambient
+        T = solve_steady_heat(k, q, grid.cell_size_m, dict.fromkeys(("x0", "x1", "y0", "y1"), wall),
+                              floating_value=config.ambient_c)  # fmt: skip
+    except EnclosedSource as e:
+        s = next(s for s, cell in zip(sources, cells) if cell == e.cell)
+        raise LabelInputError(
+            f"heat source at {s.position_m} m has no steady state: it lies in an obstacle that "
+            f"conducts nothing (k_obstacle_w_m_k = {config.k_obstacle_w_m_k:g}) or in free space "
+            "walled in by such obstacles"
+        ) from None
     valid = ~solid
     norm = np.clip((T - config.ambient_c) / config.delta_max_k, 0.0, 1.0)
     return TemperatureMap(

@@ -2,13 +2,18 @@
 
 Tolerances:
 - LUX_RTOL: inverse-square law on an empty floor (relative).
-- SLAB_RTOL: 1-D conduction between two fixed temperatures, linear profile (relative to dT).
+- BOUNCE_RTOL: one diffuse bounce against the point-to-point form factor summed by hand
+  (relative; the code lifts each sample point 1 mm off its face).
+- SLAB_RTOL: 1-D conduction between two fixed temperatures, linear profile (relative to dT):
+  the finite-volume scheme holds a piecewise-linear profile exactly, so this is round-off; the
+  same for the composite slab and the convective wall.
 - RADIAL_RTOL: point source in a disc, T_b + Q/(2 pi k) ln(R/r): largest error relative to the
   temperature rise 3 cells from the source, for r from 3 cells off the source to 3 cells from
   the rim (the rim is a staircase of fixed cells on the square grid).
 - BALANCE_RTOL: discrete energy balance (source power = heat leaving through the walls).
 - REFINE_TOL_K: change of the solution when the cell size is halved (max over the coarse
   cell centres, kelvin).
+- LABEL_RTOL: a label's map (float32) against the solver or a balance computed from it.
 """
 
 from __future__ import annotations
@@ -25,17 +30,24 @@ from labels import (
     ThermalConfig,
     label_illumination,
     label_temperature,
+    receiver_points,
     room_planes,
 )
-from labels.thermal import Boundary, solve_steady_heat  # the solver's own unit tests
+from labels.thermal import (  # the solver's own unit tests
+    Boundary,
+    EnclosedSource,
+    solve_steady_heat,
+)
 from raytrace import GridSpec, TriangleMesh
 from warehouse_gen.geometry import boxes_to_mesh
 
 LUX_RTOL = 0.01
-SLAB_RTOL = 0.01
+BOUNCE_RTOL = 1e-3
+SLAB_RTOL = 1e-9
 RADIAL_RTOL = 0.02
 BALANCE_RTOL = 1e-9
 REFINE_TOL_K = 0.5
+LABEL_RTOL = 1e-4
 NAMES = {0: "concrete", 2: "cardboard"}
 
 
@@ -58,6 +70,10 @@ def test_one_light_over_an_empty_floor_is_the_inverse_square_law():
     cos_light = Light((10.0, 10.0, 7.0), intensity_cd=3000.0, distribution="cosine")
     m2 = label_illumination(room(), cos_light, grid)
     np.testing.assert_allclose(m2.illuminance_lux, expect * dz / np.sqrt(d2), rtol=LUX_RTOL)
+    # the normalised map is clip(E / lux_max, 0, 1): both sides of lux_max on this floor
+    m3 = label_illumination(room(), light, grid, IlluminationConfig(lux_max=40.0))
+    assert (m3.illuminance_lux > 40).any() and (m3.illuminance_lux < 40).any()
+    np.testing.assert_allclose(m3.normalised, np.clip(m3.illuminance_lux / 40.0, 0, 1), rtol=1e-6)
 
 
 def test_a_box_casts_an_exact_shadow_and_two_lights_add():
@@ -92,6 +108,69 @@ def test_diffuse_bounce_adds_light_from_walls_and_ceiling():
     )
 
 
+def one_bounce_by_hand(light, points, reflectance, blocked_faces=()):
+    """(n,) lux of one bounce off the room's six faces, one patch each (:func:`room`): a face
+    of area ``A`` and inward normal ``n`` lit with ``E_s`` is a Lambertian source of radiance
+    ``rho E_s / pi`` at its centre, and adds ``L cos(t_s) cos(t_p) A / r^2`` on an upward
+    plane (the point-to-point form factor), none from the ``blocked_faces``."""
+    faces = {  # name: (centre, inward normal, area m^2, kind)
+        "x0": ((0, 10, 4), (1, 0, 0), 160, "walls"), "x1": ((20, 10, 4), (-1, 0, 0), 160, "walls"),
+        "y0": ((10, 0, 4), (0, 1, 0), 160, "walls"), "y1": ((10, 20, 4), (0, -1, 0), 160, "walls"),
+        "floor": ((10, 10, 0), (0, 0, 1), 400, "floor"),
+        "ceiling": ((10, 10, 8), (0, 0, -1), 400, "ceiling"),
+    }  # fmt: skip
+    total = np.zeros(len(points))
+    for name, (c, n, area, kind) in faces.items():
+        c, n = np.array(c, float), np.array(n, float)
+        to_light = np.asarray(light.position_m) - c
+        d = np.linalg.norm(to_light)
+        e_s = light.intensity((-to_light / d)[None])[0] * max(n @ to_light / d, 0) / d**2
+        if name in blocked_faces:
+            continue
+        v = points - c
+        r = np.linalg.norm(v, axis=1)
+        cos_s = np.clip(v @ n / r, 0, None)
+        cos_p = np.clip(-v[:, 2] / r, 0, None)
+        total += reflectance[kind] * e_s / np.pi * cos_s * cos_p * area / r**2
+    return total
+
+
+RHO = {"floor": 0.3, "walls": 0.5, "ceiling": 0.8}  # all different: a swap shows
+
+
+@pytest.mark.parametrize("distribution", ["isotropic", "cosine"])
+def test_one_bounce_is_the_point_to_point_form_factor(distribution):
+    """One patch per face: every factor of ``rho E_s / pi cos cos A / r^2`` (and a cosine lamp
+    leaving the ceiling unlit: it emits nothing upwards) shows in the sum."""
+    grid = GridSpec(0, 0, 5.0, 4, 4)
+    light = Light((6.0, 7.0, 5.0), 3000.0, distribution)
+    cfg = IlluminationConfig(bounce=True, bounce_patches=1, reflectance=RHO)
+    extra = (label_illumination(room(), light, grid, cfg).illuminance_lux
+             - label_illumination(room(), light, grid).illuminance_lux).ravel()  # fmt: skip
+    expect = one_bounce_by_hand(light, receiver_points(grid, 0.85), RHO)
+    np.testing.assert_allclose(extra, expect, rtol=BOUNCE_RTOL)
+    ceiling = expect - one_bounce_by_hand(light, receiver_points(grid, 0.85), RHO, ["ceiling"])
+    if distribution == "cosine":
+        assert (ceiling == 0).all()
+    else:
+        assert (ceiling > 0.2 * expect).all()  # the ceiling's share is large enough to show
+
+
+def test_a_plate_hides_the_ceiling_from_the_point_below_it():
+    """Visibility of the bounce: a plate over the point blocks the ceiling patch's light to it,
+    while the lamp (low, beside it) still lights the point, the ceiling and the walls."""
+    plate = room([[[9.0, 9.0, 3.0], [11.0, 11.0, 3.2]]], [2])
+    grid = GridSpec(9.5, 9.5, 1.0, 1, 1)  # the point (10, 10, 0.85)
+    light = Light((3.0, 3.0, 2.0), 3000.0, "isotropic")
+    cfg = IlluminationConfig(bounce=True, bounce_patches=1, reflectance=RHO)
+    extra = (label_illumination(plate, light, grid, cfg).illuminance_lux
+             - label_illumination(plate, light, grid).illuminance_lux).ravel()  # fmt: skip
+    p = receiver_points(grid, 0.85)
+    hidden = one_bounce_by_hand(light, p, RHO, ["ceiling"])
+    np.testing.assert_allclose(extra, hidden, rtol=BOUNCE_RTOL)
+    assert one_bounce_by_hand(light, p, RHO)[0] > 1.5 * hidden[0]
+
+
 def test_light_input_errors():
     with pytest.raises(LabelInputError, match="outside the room"):
         label_illumination(room(), Light((50.0, 1.0, 1.0)), GridSpec(0, 0, 1, 2, 2))
@@ -115,6 +194,64 @@ def test_1d_slab_between_two_fixed_temperatures_is_linear():
     x = (np.arange(nx) + 0.5) * h
     expect = 10.0 + 20.0 * x / (nx * h)
     np.testing.assert_allclose(T, np.broadcast_to(expect, T.shape), atol=SLAB_RTOL * 20.0)
+
+
+def slab_1d(k_row, h, left, right):
+    """Temperatures of a 1-D slab (4 rows of ``k_row``, insulated top and bottom)."""
+    k = np.tile(np.asarray(k_row, float), (4, 1))
+    return solve_steady_heat(k, np.zeros_like(k), h, walls("insulated", x0=left, x1=right))
+
+
+def test_two_conductivities_in_series_carry_the_series_resistance_flux():
+    """k1 over 4 m then k2 over 6 m between 0 and 100 C: q = dT / (L1/k1 + L2/k2), linear in
+    each layer (the harmonic-mean face between them is that series resistance exactly)."""
+    h, k1, k2 = 0.25, 0.5, 3.0
+    x = (np.arange(40) + 0.5) * h
+    T = slab_1d(np.where(x < 4.0, k1, k2), h, Boundary("fixed", 0.0), Boundary("fixed", 100.0))
+    flux = 100.0 / (4.0 / k1 + 6.0 / k2)  # W/m^2, Fourier's law through two layers
+    expect = np.where(x < 4.0, flux * x / k1, flux * 4.0 / k1 + flux * (x - 4.0) / k2)
+    np.testing.assert_allclose(T, np.broadcast_to(expect, T.shape), atol=SLAB_RTOL * 100.0)
+
+
+def test_a_convective_wall_adds_the_film_resistance_one_over_h():
+    """Fixed 40 C at x = 0, a film h = 3 W/(m^2 K) to 10 C air at x = 10 m: q = dT / (L/k +
+    1/h), the profile linear (cells of 0.5 m, so a film conductance that forgets the face
+    length is off by 2x)."""
+    h_cell, k, h_film = 0.5, 2.0, 3.0
+    x = (np.arange(20) + 0.5) * h_cell
+    T = slab_1d(
+        np.full(20, k), h_cell, Boundary("fixed", 40.0), Boundary("convective", 10.0, h_film)
+    )
+    flux = 30.0 / (10.0 / k + 1.0 / h_film)  # W/m^2, conduction and film in series
+    np.testing.assert_allclose(
+        T, np.broadcast_to(40.0 - flux * x / k, T.shape), atol=SLAB_RTOL * 30
+    )
+
+
+def test_cells_no_path_joins_to_a_wall_float_and_a_source_there_is_refused():
+    """A pocket walled in by k = 0 cells (and a zero-k cell alone) has no determined
+    temperature: it gets ``floating_value``, the rest of the map is the map without it; a
+    source in it has no steady state."""
+    k = np.ones((12, 12))
+    k[3:8, 3:8] = 0.0
+    k[4:7, 4:7] = 1.0  # a 3 x 3 pocket inside a zero-k ring
+    k[10, 1] = 0.0
+    q = np.zeros((12, 12))
+    q[1, 9] = 5.0
+    T = solve_steady_heat(k, q, 0.5, walls("fixed", 20.0), floating_value=-7.0)
+    assert (T[4:7, 4:7] == -7.0).all() and (T[3:8, 3] == -7.0).all() and T[10, 1] == -7.0
+    solid = np.zeros((12, 12), bool)
+    solid[3:8, 3:8] = True
+    solid[10, 1] = True
+    ref = solve_steady_heat(k, q, 0.5, walls("fixed", 20.0), fixed=solid, fixed_value=-7.0)
+    np.testing.assert_allclose(T[~solid], ref[~solid], rtol=1e-12)
+    q[5, 5] = 1.0
+    with pytest.raises(EnclosedSource) as err:
+        solve_steady_heat(k, q, 0.5, walls("fixed", 20.0))
+    assert err.value.cell == (5, 5)
+    insulated = solve_steady_heat(np.ones((4, 4)), np.zeros((4, 4)), 0.5, walls("insulated"),
+                                  floating_value=3.0)  # fmt: skip
+    assert (insulated == 3.0).all()
 
 
 def test_point_source_in_a_disc_is_logarithmic():
@@ -163,10 +300,11 @@ def test_halving_the_cell_size_changes_little():
         k[: n // 5, n // 2] = 1.0  # ... with a gap
         return solve_steady_heat(k, q, h, walls("fixed", 0.0))
 
-    # Compare block averages on a common 8 x 8 grid, away from the singular source cell.
+    # Compare block averages on a common 8 x 8 grid, away from the singular source cell (the
+    # wall's zero-k cells have no temperature: NaN, left out of the means).
     coarse, fine = solve(40), solve(80)
-    cb = coarse.reshape(8, 5, 8, 5).mean(axis=(1, 3))
-    fb = fine.reshape(8, 10, 8, 10).mean(axis=(1, 3))
+    cb = np.nanmean(coarse.reshape(8, 5, 8, 5), axis=(1, 3))
+    fb = np.nanmean(fine.reshape(8, 10, 8, 10), axis=(1, 3))
     far = np.ones((8, 8), dtype=bool)
     far[1:3, 1:3] = False
     assert np.abs(cb - fb)[far].max() < REFINE_TOL_K
@@ -228,3 +366,63 @@ def test_temperature_label_on_a_scene():
         label_temperature(room(), HeatSource((40.0, 1.0)), grid)
     with pytest.raises(LabelInputError, match="no steady state"):
         label_temperature(room(), src, grid, ThermalConfig(boundary="insulated"))
+
+
+def wall_flux_w_per_m(T, k, g_wall, ambient):
+    """Heat leaving through the grid's four edges, ``sum g (T_edge - ambient)`` [W/m]."""
+    edges = [(slice(None), 0), (slice(None), -1), (0, slice(None)), (-1, slice(None))]
+    return sum((g_wall(k[e]) * (T[e].astype(np.float64) - ambient)).sum() for e in edges)
+
+
+@pytest.mark.parametrize("boundary", ["fixed", "convective"])
+def test_the_label_balances_its_sources_against_the_walls(boundary):
+    """The label's sources (W per metre of height, in their cells) all leave through the walls:
+    ``sum 2k (T - ambient)`` for fixed walls half a cell out, ``sum 1 / (1/(2k) + 1/(h a))`` for
+    a film on faces of length ``a``; at 25 C ambient."""
+    grid = GridSpec(0, 0, 0.5, 40, 40)
+    cfg = ThermalConfig(ambient_c=25.0, boundary=boundary, h_convective_w_m2_k=4.0)
+    sources = [HeatSource((4.0, 10.0), 50.0), HeatSource((15.0, 3.0), 20.0)]
+    m = label_temperature(room(), sources, grid, cfg)
+    k = np.full(grid.shape, cfg.k_air_w_m_k)
+    if boundary == "fixed":
+        out = wall_flux_w_per_m(m.temperature_c, k, lambda kk: 2 * kk, 25.0)
+    else:
+        film = 4.0 * grid.cell_size_m
+        out = wall_flux_w_per_m(m.temperature_c, k, lambda kk: 1 / (1 / (2 * kk) + 1 / film), 25.0)
+    assert out == pytest.approx(70.0, rel=LABEL_RTOL)
+
+
+def test_goods_conduct_k_obstacle_in_the_label():
+    """A goods wall across the room at x = 8-9 m: the label is the solver's map with
+    ``k_obstacle`` in the two columns the wall fills and the source in its cell."""
+    grid = GridSpec(0, 0, 0.5, 40, 40)
+    scene = room([[[8.0, 0.0, 0.001], [9.0, 20.0, 3.0]]], [2])
+    cfg = ThermalConfig(k_obstacle_w_m_k=0.2)
+    m = label_temperature(scene, HeatSource((4.0, 10.0), 50.0), grid, cfg)
+    k = np.full(grid.shape, cfg.k_air_w_m_k)
+    k[:, 16:18] = 0.2
+    q = np.zeros(grid.shape)
+    q[20, 8] = 50.0
+    ref = solve_steady_heat(k, q, 0.5, walls("fixed", cfg.ambient_c))
+    assert (~m.valid[:, 16:18]).all() and m.valid[:, :16].all() and m.valid[:, 18:].all()
+    np.testing.assert_allclose(m.temperature_c[m.valid], ref[m.valid], rtol=LABEL_RTOL)
+    assert ref[20, 30] - cfg.ambient_c > 0.01  # heat crosses the wall: its k shows
+
+
+def test_a_pocket_walled_in_by_perfect_insulators_stays_at_ambient():
+    """Four goods blocks of k = 0 enclose free cells: they stay at the ambient temperature,
+    valid; a source inside, or inside a k = 0 block, is refused (no steady state)."""
+    ring = [[[6.0, 6.0, 0.001], [14.0, 7.0, 3.0]], [[6.0, 13.0, 0.001], [14.0, 14.0, 3.0]],
+            [[6.0, 7.0, 0.001], [7.0, 13.0, 3.0]], [[13.0, 7.0, 0.001], [14.0, 13.0, 3.0]]]  # fmt: skip
+    scene = room(ring, [2] * 4)
+    grid = GridSpec(0, 0, 0.5, 40, 40)
+    cfg = ThermalConfig(k_obstacle_w_m_k=0.0, ambient_c=20.0)
+    m = label_temperature(scene, HeatSource((3.0, 3.0), 50.0), grid, cfg)
+    inside = m.temperature_c[15:25, 15:25]
+    assert m.valid[15:25, 15:25].all() and (inside == 20.0).all()
+    assert m.temperature_c[5, 5] > 21.0  # the source's side is heated
+    for where in ((10.0, 10.0), (6.5, 10.0)):  # in the pocket; in a block
+        with pytest.raises(LabelInputError, match="no steady state"):
+            label_temperature(scene, HeatSource(where, 50.0), grid, cfg)
+    still = label_temperature(room(), [], grid, ThermalConfig(boundary="insulated"))
+    assert (still.temperature_c == 20.0).all()
