@@ -82,6 +82,13 @@ def test_a_box_casts_an_exact_shadow_and_two_lights_add():
     light = Light((10.0, 10.0, 7.0), 3000.0, "isotropic")
     m = label_illumination(room(box, [2]), light, grid)
     assert (m.illuminance_lux == 0).all() and m.valid.all()
+    # the shadow's outline is the top face's central projection from the lamp onto the plane:
+    # half-width 1 m x (7 - 0.85) / (7 - 3) = 1.5375 m; dark inside, lit outside (2 cm band)
+    fine = GridSpec(7.0, 7.0, 0.05, 120, 120)
+    e = label_illumination(room(box, [2]), light, fine).illuminance_lux
+    x, y = fine.cell_centers_m()
+    reach = np.maximum(np.abs(x - 10), np.abs(y - 10))
+    assert (e[reach < 1.5375 - 0.02] == 0).all() and (e[reach > 1.5375 + 0.02] > 0).all()
     other = Light((2.0, 2.0, 1.0), 3000.0, "isotropic")  # low, sees under the box
     big = GridSpec(0, 0, 1.0, 20, 20)
     a = label_illumination(room(box, [2]), light, big).illuminance_lux
