@@ -9,11 +9,13 @@ import numpy as np
 import pytest
 
 from warehouse_gen.errors import DatasetExistsError
+from warehouse_gen.generation import sequence_spec
 from warehouse_gen.geometry import render_depth
 from warehouse_gen.pipeline import generate_dataset, make_sample, plan_shards
+from warehouse_gen.seeding import sample_rng
 from warehouse_gen.store import JOURNAL, MANIFEST, TMP_NAME, read_scenes, sha256_file
 
-from .conftest import shard_arrays, tiny_config
+from .conftest import TINY, shard_arrays, tiny_config
 
 
 def test_manifest_and_shard_contents(tmp_path, tiny):
@@ -54,14 +56,41 @@ def test_round_trip_rebuilds_the_exact_scene(tmp_path, tiny):
         np.testing.assert_array_equal(direct.boxes, scene.boxes)
 
 
-def test_bytes_do_not_depend_on_worker_count(tmp_path, tiny):
-    a = generate_dataset(tiny, tmp_path / "w1", workers=1)
-    b = generate_dataset(tiny, tmp_path / "w2", workers=2)
+def noisy_config():
+    """:func:`tiny_config` with per-frame fill noise (a draw per sample) and frames 0.25 s apart."""
+    return tiny_config(sequences={**TINY["sequences"], "dt_s": 0.25}, goods={"noise_std": 0.05})
+
+
+def test_bytes_do_not_depend_on_worker_count(tmp_path):
+    a = generate_dataset(noisy_config(), tmp_path / "w1", workers=1)
+    b = generate_dataset(noisy_config(), tmp_path / "w2", workers=2)
     assert [s["sha256"] for s in a["shards"]] == [s["sha256"] for s in b["shards"]]
     ra, rb = shard_arrays(tmp_path / "w1"), shard_arrays(tmp_path / "w2")
     assert ra.keys() == rb.keys()
     for key in ra:
         np.testing.assert_array_equal(ra[key], rb[key])
+
+
+def test_each_sample_is_its_sequence_at_t0_plus_frame_dt_with_its_own_noise(tmp_path):
+    """Every stored sample: ``time_s = t0 + frame dt`` of its sequence, the depth that scene at
+    that time with its own noise draw renders (rebuilt here from the stored time, not through
+    the pipeline), and ``seed`` the first state word of ``SeedSequence(root, (2, index))``."""
+    cfg = noisy_config()
+    generate_dataset(cfg, tmp_path)
+    arrays = shard_arrays(tmp_path)
+    noise_seen = False
+    for shard in sorted({f for f, _ in arrays}):
+        a = {name: arrays[(shard, name)] for f, name in arrays if f == shard}
+        for j, index in enumerate(a["sample_index"].tolist()):
+            spec = sequence_spec(cfg, int(a["base_scene"][j]), int(a["variant"][j]))
+            assert a["time_s"][j] == spec.t0_s + 0.25 * int(a["frame_index"][j])
+            scene = spec.scene_at(float(a["time_s"][j]), sample_rng(cfg.seed, index))
+            np.testing.assert_array_equal(render_depth(scene, cfg.grid_spec()), a["depth"][j])
+            clean = render_depth(spec.scene_at(float(a["time_s"][j])), cfg.grid_spec())
+            noise_seen |= not np.array_equal(clean, a["depth"][j])
+            word = np.random.SeedSequence(7, spawn_key=(2, index)).generate_state(1, np.uint64)
+            assert a["seed"][j] == word[0]
+    assert noise_seen  # the fill noise shows in the depth, so its draw is checked too
 
 
 def test_seed_changes_the_data(tmp_path, tiny):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from warehouse_gen.config import DatasetConfig
+from warehouse_gen.config import DatasetConfig, resolve_preset
 from warehouse_gen.generation import (
     area_mask,
     area_rects_m,
@@ -46,6 +46,25 @@ def test_default_warehouse_is_the_papers():
     assert share["cardboard"] > share["wood"] > share["metal"] > 0
     racks = scene.kind == KINDS["rack_upright"]
     assert (scene.material[racks] == MATERIALS["metal"]).all()
+
+
+def test_default_layout_is_the_documented_dimensions():
+    """Rows of 2.2 m back-to-back racks with 3.5 m aisles, centred in y; halves of 7 bays of
+    2.7 m either side of the 4 m corridor, centred in x; beams topping levels at 1.5, 3, 4.5 m
+    (docs/scene-model.md). Each number comes from the page, not from the code."""
+    spec = sequence_spec(DatasetConfig(), 0)
+    rows, depth_m, aisle_m, bays, bay_m, corridor_m = 8, 2.2, 3.5, 7, 2.7, 4.0
+    margin_y = (50.0 - (rows * depth_m + (rows - 1) * aisle_m)) / 2
+    np.testing.assert_allclose(
+        spec.layout.row_y0_m, margin_y + np.arange(rows) * (depth_m + aisle_m)
+    )
+    margin_x = (50.0 - (2 * bays * bay_m + corridor_m)) / 2
+    np.testing.assert_allclose(
+        spec.layout.half_x0_m, [margin_x, margin_x + bays * bay_m + corridor_m]
+    )
+    scene = spec.scene_at(0.0)
+    beam_tops = np.unique(np.round(scene.boxes[scene.kind == KINDS["rack_beam"], 1, 2], 4))
+    np.testing.assert_allclose(beam_tops, [1.5, 3.0, 4.5], atol=1e-5)
 
 
 def test_racks_are_open_frames():
@@ -117,17 +136,25 @@ def test_obstacles_move_continuously_and_never_touch_racks_or_goods():
     dt = config.sequences.dt_s
     moving = [KINDS[k] for k in ("person", "agv", "forklift")]
     solid = [KINDS[k] for k in ("rack_upright", "rack_beam", "goods", "wall")]
+    kinds = config.obstacles.kinds()  # name -> its size and top speed
+    drawn = spec.obstacles
+    for name, kind in kinds.items():  # each at 70-100 % of its kind's speed
+        ratio = drawn.speed_m_s[drawn.kind == KINDS[name]] / kind.speed_m_s
+        assert len(ratio) == kind.count and (ratio >= 0.7).all() and (ratio <= 1.0).all()
     prev = None
-    max_speed = max(k.speed_m_s for k in config.obstacles.kinds().values())
+    fastest = {name: 0.0 for name in kinds}
     for frame in range(60):
         s = spec.scene_at(spec.time_s(frame))
-        obs = s.boxes[np.isin(s.kind, moving)]
+        obs, obs_kind = s.boxes[np.isin(s.kind, moving)], s.kind[np.isin(s.kind, moving)]
         assert not overlaps(obs, s.boxes[np.isin(s.kind, solid)]).any()
         if prev is not None:
             step = np.abs(obs[:, 0] - prev[:, 0]).max(axis=1)
-            assert step.max() <= max_speed * dt + 1e-6  # no teleporting
+            for name, kind in kinds.items():  # no teleporting: at most its own speed x dt
+                mine = step[obs_kind == KINDS[name]]
+                assert mine.max() <= kind.speed_m_s * dt + 1e-6, name
+                fastest[name] = max(fastest[name], mine.max())
         prev = obs
-    assert step.max() > 0  # they do move
+    assert all(v > 0 for v in fastest.values()), fastest  # every kind moves
 
 
 def test_variants_are_reproducible_and_realistic():
@@ -146,6 +173,50 @@ def test_variants_are_reproducible_and_realistic():
     spec0, spec1 = sequence_spec(config, 0, 0), sequence_spec(config, 0, 1)
     shift = np.abs(spec1.layout.row_y0_m - spec0.layout.row_y0_m)
     assert 0 < shift.max() <= config.augment.shift_racks_m
+
+
+def test_a_variant_keeps_its_base_scene_where_its_edits_are_off():
+    """With every edit but the obstacles' off, a variant has its base's slot phases, goods
+    materials, start time, bays and rows; with the defaults and no phase jitter, its phases are
+    the base's reshuffled (the same multiset) and its start time is the base's still."""
+    aug = DatasetConfig().augment.__class__
+    off = DatasetConfig(augment=aug(variants=2, reshuffle_goods=False, phase_jitter_rad=0.0,
+                                    remove_bays_fraction=0.0, shift_racks_m=0.0))  # fmt: skip
+    base, variant = sequence_spec(off, 0, 0), sequence_spec(off, 0, 2)
+    np.testing.assert_array_equal(variant.phase_rad, base.phase_rad)
+    np.testing.assert_array_equal(variant.goods_material, base.goods_material)
+    np.testing.assert_array_equal(variant.layout.present, base.layout.present)
+    np.testing.assert_array_equal(variant.layout.row_y0_m, base.layout.row_y0_m)
+    assert variant.t0_s == base.t0_s
+    shuffled = DatasetConfig(augment=aug(variants=1, phase_jitter_rad=0.0))
+    base, variant = sequence_spec(shuffled, 3, 0), sequence_spec(shuffled, 3, 1)
+    assert not np.array_equal(variant.phase_rad, base.phase_rad)
+    np.testing.assert_array_equal(np.sort(variant.phase_rad, None), np.sort(base.phase_rad, None))
+    assert variant.t0_s == base.t0_s
+    diverse = resolve_preset("mapvit-stage2-diverse", ["augment.variants=1"])
+    for b in (0, 1):  # a drawn layout is the base scene's: its variants keep it
+        base, variant = sequence_spec(diverse, b, 0), sequence_spec(diverse, b, 1)
+        assert variant.config.racks == base.config.racks
+        assert (variant.orientation, variant.t0_s) == (base.orientation, base.t0_s)
+
+
+def test_ood_removes_exactly_the_bays_touching_areas_1_and_4_in_every_variant():
+    """Bay footprints from the documented dimensions (bays of 2.7 m from each half's first
+    upright line, rows 2.2 m deep): a bay is gone iff it touches area 1 or 4, in the base
+    scene and in each variant (whose rows shift)."""
+    ood = DatasetConfig().ood.__class__(remove_racks_in=("area1", "area4"))
+    config = DatasetConfig(ood=ood, augment=DatasetConfig().augment.__class__(variants=2))
+    rects = [area_rects_m(config.areas, 50, 50)[n] for n in ("area1", "area4")]
+    for variant in (0, 1, 2):
+        spec = sequence_spec(config, 0, variant)
+        edited = sequence_spec(DatasetConfig(augment=config.augment), 0, variant)
+        y0, x0 = spec.layout.row_y0_m[:, None, None], spec.layout.half_x0_m[None, :, None]
+        bx0 = x0 + 2.7 * np.arange(7)[None, None, :]
+        touches = np.zeros(spec.layout.present.shape, dtype=bool)
+        for ax0, ay0, ax1, ay1 in rects:
+            touches |= (bx0 <= ax1) & (bx0 + 2.7 >= ax0) & (y0 <= ay1) & (y0 + 2.2 >= ay0)
+        np.testing.assert_array_equal(spec.layout.present, edited.layout.present & ~touches)
+        assert touches.any() and (edited.layout.present & ~touches).sum() > 80
 
 
 def test_ood_removes_every_rack_in_areas_1_and_4():
