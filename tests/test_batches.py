@@ -49,6 +49,24 @@ def test_a_batch_is_its_items(dataset, split, task, window, cache_mb):
     assert_batch_is_items(ds, [2, 1], {k: np.stack([it[k] for it in items]) for k in items[0]})
 
 
+def test_without_the_cache_each_distinct_frame_of_a_batch_is_read_once(dataset, monkeypatch):
+    """``cache_mb=0``: items 0, 0, 1 of a window-1 stage-1 view need three distinct frames (the
+    two targets and the frame before the first), so three chunk reads, not six."""
+    ds = WhgenDataset(dataset, "train", "stage1", window=1, cache_mb=0)
+    reads, guard = [], type(ds)._guard
+
+    def counting(self, rec, name, read, *args):
+        reads.append((rec["file"], name, args[-1].start))
+        return guard(self, rec, name, read, *args)
+
+    monkeypatch.setattr(type(ds), "_guard", counting)
+    batch = ds.get_batch([0, 0, 1])
+    depth_reads = [r for r in reads if r[1] == "depth"]
+    assert len(depth_reads) == len(set(depth_reads)) == 3
+    monkeypatch.setattr(type(ds), "_guard", guard)
+    assert_batch_is_items(ds, [0, 0, 1], batch)
+
+
 def test_windows_across_shard_boundaries_are_read_from_both_shards(dataset):
     ds = WhgenDataset(dataset, "train", "stage1", window=3)
     first = [s["first_sample"] for s in ds._shards]

@@ -232,3 +232,15 @@ def test_channel_sums_add_repeated_receivers_and_transmitters():
     assert maps["k_factor_db"][0] == pytest.approx(10 * np.log10(3.0), rel=1e-5)
     assert maps["aoa_azimuth_deg"][1] == -180.0  # [-180, 180)
     assert maps["k_factor_db"][1] == K_FACTOR_RANGE_DB[0]
+
+
+def test_a_cell_with_power_but_no_path_of_its_own_has_no_earliest_arrival():
+    """Power that reached a cell only through the local mean (its neighbours' rays) carries
+    delay moments but no shortest path: ``toa_s`` is NaN there (not +inf), the rest finite."""
+    sums = ChannelSums.zeros(2)
+    moments = np.array([[1e-9, 1e-9], [3e-8, 4e-8], [1e-6, 2e-6], [1e-9, 0], [0, 1e-9], [0, 0]])
+    sums.add_moments(moments, np.array([30.0, np.inf]))
+    maps = sums.maps((1, 2), np.array([True, True]))
+    assert maps["toa_s"][0, 0] == pytest.approx(30.0 / SPEED_OF_LIGHT_M_S, rel=1e-6)
+    assert np.isnan(maps["toa_s"][0, 1])
+    assert np.isfinite(maps["mean_delay_s"]).all() and np.isfinite(maps["delay_spread_s"]).all()

@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 
 from warehouse_gen.cli import main
 from warehouse_gen.config import ConfigError, resolve_preset
+from warehouse_gen.loader import DatasetError, WhgenDataset
 from warehouse_gen.pipeline import generate_dataset
 
 from .conftest import FIXTURE_GATHER_RAYS, TINY, assert_handled, tiny_config
@@ -149,6 +150,9 @@ def test_manifests_pointing_outside_the_dataset_are_refused(dataset, name):
     for cmd in (["info", dataset], ["verify", dataset], ["label", dataset]):
         result = run(*cmd)
         assert result.exit_code == 1 and "not a plain file name" in result.output, result.output
+    split = m["shards"][0]["split"]
+    with pytest.raises(DatasetError, match="not a file of the dataset"):  # nor does the loader
+        WhgenDataset(dataset, split)
 
 
 def test_label_entries_pointing_outside_are_refused(dataset):
@@ -209,6 +213,39 @@ def test_self_consistent_stranger_shards_are_refused(dataset, edit, fragment, la
         result = run("label", dataset, *FAST)
         assert_handled(result, 1)
         assert path.name in result.output
+
+
+def test_verify_refuses_a_self_consistent_label_shard_of_other_samples(tmp_path, shared_labelled):
+    """A label shard whose ``sample_index`` is not its scene shard's (the manifest made to agree
+    with its bytes): labels of other samples, which only the index comparison can catch."""
+    import shutil
+
+    from warehouse_gen.store import sha256_file
+
+    ds = tmp_path / "ds"
+    shutil.copytree(shared_labelled, ds)
+    m = json.loads((ds / "manifest.json").read_text())
+    rec = m["labels"]["radio"]["shards"][1]
+    path = ds / rec["file"]
+    with h5py.File(path, "a") as f:
+        f["sample_index"][0] = f["sample_index"][0] + 1000
+    rec["bytes"], rec["sha256"] = path.stat().st_size, sha256_file(path)
+    (ds / "manifest.json").write_text(json.dumps(m))
+    result = run("verify", ds)
+    assert_handled(result, 1)
+    assert f"{rec['file']}: sample_index does not match its scene shard" in result.output
+
+
+@pytest.mark.parametrize("leftover", ["temp", "journal"])
+def test_verify_counts_what_an_unfinished_run_left_as_a_problem(dataset, leftover):
+    from warehouse_gen.store import JOURNAL, TMP_NAME
+
+    name = JOURNAL if leftover == "journal" else "train-00000-of-00001.h5.tmp-4242-0a1b2c3d"
+    assert leftover == "journal" or TMP_NAME.search(name)
+    (dataset / name).write_bytes(b"half a shard")
+    result = run("verify", dataset)
+    assert_handled(result, 1)
+    assert f"{name}: left over by an unfinished run" in result.output, result.output
 
 
 def test_verify_reads_every_chunk(dataset):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import h5py
 import numpy as np
@@ -165,6 +166,24 @@ def test_corrupted_scene_shard_and_missing_dataset(dataset, tmp_path):
     assert result.exit_code == 2 and "nothing-here: no such directory" in result.output
 
 
+def card_rows(section: str) -> dict:
+    """``{dataset: (dtype, units column, [(attribute, value), ...])}`` of the first table under the
+    dataset card's heading that starts with ``section`` (attributes named as ``attributes
+    `a` (1), `b` (2)`` in the meaning column)."""
+    from pathlib import Path
+
+    card = (Path(__file__).resolve().parent.parent / "docs" / "dataset-card.md").read_text()
+    text = card.split(f"## {section}", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for name, dtype, units, meaning in re.findall(
+        r"^\| `(\w+)` \| [^|]+ \| (\w+) \| ([^|]+) \| (.+) \|$", text, re.MULTILINE
+    ):
+        attrs = re.findall(r"`(\w+)` \(([-\d.]+)\)", meaning.split("attributes", 1)[-1])
+        rows[name] = (dtype, units.strip(), attrs if "attributes" in meaning else [])
+    assert rows, f"no table under {section!r} in docs/dataset-card.md"
+    return rows
+
+
 def test_light_and_heat_labels_end_to_end(dataset):
     result = run("label", dataset, "--labels", "light,heat")
     assert result.exit_code == 0, result.output
@@ -183,6 +202,15 @@ def test_light_and_heat_labels_end_to_end(dataset):
         e = f["illuminance_lux"][...]
         assert np.nanmax(e) > 10 and np.nanmin(e) >= 0
         assert json.loads(f.attrs["units_json"])["illuminance_lux"] == "lx"
+    for kind in ("light", "heat"):  # every map's unit and range attribute as the card has them
+        with h5py.File(dataset / m["labels"][kind]["shards"][0]["file"], "r") as f:
+            units = json.loads(f.attrs["units_json"])
+            for name, (dtype, unit, attrs) in card_rows("Illumination and temperature").items():
+                if name in units and dtype.startswith("float"):  # (masks: "0/1", "bool (uint8)")
+                    assert f[name].dtype == dtype and unit.split(",")[0] in units[name], name
+                    for attr, value in attrs:
+                        assert f.attrs[attr] == float(value), (name, attr)
+            assert set(units) <= set(card_rows("Illumination and temperature")), units
     bad = run("label", dataset, "--labels", "light", "--tx", "corner")
     assert bad.exit_code == 2 and "--tx: applies to radio labels" in bad.output
     bad = run("label", dataset, "--labels", "heat", "--name", "h2", "sources_frac=[[1.5, 0.5]]")
@@ -262,3 +290,27 @@ def test_radio_sets_write_channel_maps_with_units_and_verify_checks_them(dataset
     result = run("verify", dataset)
     assert_handled(result, 1)
     assert f"{path.relative_to(dataset)}: dataset 'delay_spread_s' is missing" in result.output
+
+
+def test_a_label_map_is_drawn_from_its_sample_index_not_its_place_in_the_shard(shared_labelled):
+    """The Monte-Carlo draws of sample ``i`` come from ``label_rng(root_seed, i)``: the first
+    sample of a later shard (row 0 of its file, sample 4 or more), labelled here with the
+    shared fixture's settings and that generator, is the stored map bit for bit."""
+    from raytrace import GridSpec
+    from warehouse_gen.labelscene import label_scene
+    from warehouse_gen.seeding import label_rng
+    from warehouse_gen.store import read_scenes
+
+    m = read_manifest(shared_labelled)
+    fixture = ["sbr_rays=2000", f"gather_rays={FIXTURE_GATHER_RAYS}", "diffraction=false"]
+    cfg = resolve_label_sets(m, name="radio", overrides=fixture)["radio"]
+    rec = next(r for r in m["shards"] if r["first_sample"] > 0)
+    lrec = next(r for r in m["labels"]["radio"]["shards"] if r["scene_file"] == rec["file"])
+    scene = read_scenes(shared_labelled / rec["file"])[0]
+    index = int(rec["first_sample"])
+    got = cfg.compute(label_scene(scene), GridSpec.from_attrs(m["grid"]), scene.room_size_m,
+                      label_rng(m["root_seed"], index))  # fmt: skip
+    with h5py.File(shared_labelled / lrec["file"], "r") as f:
+        assert int(f["sample_index"][0]) == index
+        for name in ("rss_dbm", "path_gain_db", "delay_spread_s"):
+            np.testing.assert_array_equal(f[name][0], got[name], err_msg=name)

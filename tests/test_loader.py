@@ -24,12 +24,18 @@ def dataset(shared_labelled):
     return shared_labelled
 
 
-def depth_of(root, sample):
+def depth_of(root, sample, name="depth", label=None):
+    """Map ``name`` of global ``sample`` read straight from its shard (``label``: from that
+    label set's shard of it)."""
     m = read_manifest(root)
     for rec in m["shards"]:
         if rec["first_sample"] <= sample < rec["first_sample"] + rec["samples"]:
-            with h5py.File(root / rec["file"], "r") as f:
-                return f["depth"][sample - rec["first_sample"]]
+            file = rec["file"]
+            if label is not None:
+                file = next(r["file"] for r in m["labels"][label]["shards"]
+                            if r["scene_file"] == file)  # fmt: skip
+            with h5py.File(root / file, "r") as f:
+                return f[name][sample - rec["first_sample"]]
     raise KeyError(sample)
 
 
@@ -56,6 +62,15 @@ def test_stage2_view_gives_label_targets_and_masks(dataset):
     assert item["valid"].dtype == bool and 0 <= item["target"].min() <= item["target"].max() <= 1
     windowed = WhgenDataset(dataset, "test", "stage2", window=2)
     assert windowed[0]["depth"].shape == (2, 32, 32) and len(windowed) == 2 * (FRAMES - 2)
+    for view in (ds, windowed):  # every item, the last of each shard among them
+        for i in range(len(view)):
+            item, s = view[i], int(view[i]["sample_index"])
+            np.testing.assert_array_equal(item["target"], depth_of(dataset, s, "rqmap", "radio"))
+            np.testing.assert_array_equal(item["valid"], depth_of(dataset, s, "valid", "radio") > 0)
+            for j in range(view.window):  # the window ends at the target's own frame
+                np.testing.assert_array_equal(item["depth"][j], depth_of(dataset, s - 1 + j))
+            if not view.window:
+                np.testing.assert_array_equal(item["depth"], depth_of(dataset, s))
     with pytest.raises(DatasetError, match="no label set 'nope'"):
         WhgenDataset(dataset, "test", "stage2", label="nope")
     with pytest.raises(DatasetError, match="no split 'val'"):
@@ -78,6 +93,7 @@ def test_subsets_and_deterministic_shuffle(dataset):
     a, b = ds.epoch_order(7, 0), ds.epoch_order(7, 0)
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, ds.epoch_order(7, 1)) and sorted(a) == list(range(len(ds)))
+    assert not np.array_equal(a, ds.epoch_order(8, 0))  # the seed counts as well as the epoch
 
 
 def test_no_handle_in_init_and_pickling_drops_handles(dataset):

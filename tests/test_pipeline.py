@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -11,9 +12,22 @@ import pytest
 from warehouse_gen.errors import DatasetExistsError
 from warehouse_gen.generation import sequence_spec
 from warehouse_gen.geometry import render_depth
-from warehouse_gen.pipeline import generate_dataset, make_sample, plan_shards
+from warehouse_gen.pipeline import (
+    generate_dataset,
+    label_dataset,
+    make_sample,
+    plan_shards,
+    resolve_label_sets,
+)
 from warehouse_gen.seeding import sample_rng
-from warehouse_gen.store import JOURNAL, MANIFEST, TMP_NAME, read_scenes, sha256_file
+from warehouse_gen.store import (
+    JOURNAL,
+    MANIFEST,
+    TMP_NAME,
+    read_manifest,
+    read_scenes,
+    sha256_file,
+)
 
 from .conftest import TINY, shard_arrays, tiny_config
 
@@ -91,6 +105,25 @@ def test_each_sample_is_its_sequence_at_t0_plus_frame_dt_with_its_own_noise(tmp_
             word = np.random.SeedSequence(7, spawn_key=(2, index)).generate_state(1, np.uint64)
             assert a["seed"][j] == word[0]
     assert noise_seen  # the fill noise shows in the depth, so its draw is checked too
+
+
+def test_every_shard_is_written_under_a_temporary_name_then_renamed(tmp_path, monkeypatch):
+    """No HDF5 file is ever opened for writing under its final name (scene shards, label
+    shards): a run killed mid-write leaves a temporary file, never a half shard that looks
+    done."""
+    written, real = [], h5py.File
+
+    class Recording(real):
+        def __init__(self, name, mode="r", *args, **kwargs):
+            if mode != "r":
+                written.append(Path(name).name)
+            super().__init__(name, mode, *args, **kwargs)
+
+    monkeypatch.setattr(h5py, "File", Recording)
+    out = tmp_path / "ds"
+    generate_dataset(tiny_config(), out)
+    label_dataset(out, resolve_label_sets(read_manifest(out), kinds=["light", "heat"]))
+    assert len(written) == 3 * 6 and all(TMP_NAME.search(n) for n in written), written
 
 
 def test_seed_changes_the_data(tmp_path, tiny):
@@ -183,12 +216,25 @@ def _hold_memory(i):
     return i
 
 
+def test_joblib_finds_psutil_to_stop_its_workers_on_ctrl_c():
+    """psutil is one of whgen's own dependencies and joblib's process pool (loky) finds it: its
+    fallback without psutil can fail to kill the workers on Ctrl-C (seen: a label run hung 14
+    minutes on exit while its workers went on writing shards the manifest never listed)."""
+    import tomllib
+
+    from joblib.externals.loky.backend import utils
+
+    pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+    deps = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]["dependencies"]
+    assert any(d.split(">")[0].split("=")[0].strip() == "psutil" for d in deps), deps
+    assert utils.psutil is not None
+
+
 @pytest.mark.slow
 def test_replacing_a_big_worker_is_not_a_warning_to_the_user(recwarn):
     """joblib's pool replaces a worker whose memory grew by 300 MB and warns when tasks are
     waiting: routine for radio workers, so whgen's local backend keeps it quiet, and every
     task still runs once."""
-    pytest.importorskip("psutil")  # loky's leak guard needs it
     from warehouse_gen.pipeline import run_tasks
 
     done = sorted(run_tasks(_hold_memory, [(i,) for i in range(6)], workers=2))

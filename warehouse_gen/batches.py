@@ -77,9 +77,14 @@ class BatchReads:
                 continue
             ds = self._open(src["file"], src)[name]
             row = np.empty((1,) + ds.shape[1:], ds.dtype)
+            first = {}  # local row -> the out row that has it: each distinct frame read once
             for j, r in zip(where, local):
+                if r in first:
+                    out[j] = out[first[r]]
+                    continue
                 self._guard(src, name, ds.read_direct, row, np.s_[r : r + 1])
                 out[j] = row[0]
+                first[r] = j
         return out
 
     def _label_maps(self, samples: np.ndarray, name: str) -> np.ndarray:
@@ -154,12 +159,11 @@ class BatchReads:
         }
         k, b = self.window, len(sample)
         shape = self._shape()
-        if self.task == "stage1":
-            frames = (sample[:, None] + np.arange(-k, 0)).ravel()
-            depth = np.empty((b, k) + shape, self.dtype)
-            self._fill(frames, "depth", depth.reshape((b * k,) + shape))
-            out["depth"] = depth
-            out["target"] = self._fill(sample, "depth", np.empty((b,) + shape, self.dtype))
+        if self.task == "stage1":  # windows and targets in one fill: a frame is read once
+            frames = np.concatenate([(sample[:, None] + np.arange(-k, 0)).ravel(), sample])
+            both = self._fill(frames, "depth", np.empty((b * (k + 1),) + shape, self.dtype))
+            out["depth"] = both[: b * k].reshape((b, k) + shape)
+            out["target"] = both[b * k :]
             return out
         if k:
             frames = (sample[:, None] + np.arange(-k + 1, 1)).ravel()

@@ -32,7 +32,15 @@ from pathlib import Path
 import numpy as np
 
 from .batches import DEFAULT_CACHE_MB, BatchReads
-from .store import DEFAULT_TARGET, DRAWS_GROUP, LABEL_FIELDS, MANIFEST, draw_fields, file_matches
+from .store import (
+    DEFAULT_TARGET,
+    DRAWS_GROUP,
+    LABEL_FIELDS,
+    MANIFEST,
+    draw_fields,
+    file_matches,
+    plain_shard_name,
+)
 from .text import plural
 
 TASKS = ("stage1", "stage2", "depth")
@@ -125,7 +133,7 @@ class WhgenDataset(BatchReads):
             )
         for s in shards:
             name = s["file"]
-            if Path(name).name != name or name.startswith("."):
+            if not plain_shard_name(name):  # the check the CLI's manifest reader makes
                 raise DatasetError(
                     f"{self.root}: manifest names {name!r}, not a file of the dataset"
                 )
@@ -166,7 +174,8 @@ class WhgenDataset(BatchReads):
                 next(iter(sets)) if len(sets) == 1 else (radio[0] if radio else next(iter(sets)))
             )
         if label not in sets:
-            raise DatasetError(f"{self.root}: no label set {label!r} (has: {', '.join(sets)})")
+            raise DatasetError(f"{self.root}: no label set {label!r} (has: {', '.join(sets)}; "
+                               f"`whgen label {self.root}` makes a preset's sets)")  # fmt: skip
         entry = sets[label]
         if entry.get("stale"):
             raise DatasetStateError(

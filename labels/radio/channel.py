@@ -128,7 +128,7 @@ class ChannelSums:
 
     def maps(self, shape, valid) -> dict:
         """The channel maps (see :data:`CHANNEL_FIELDS`), float32 ``shape``, NaN where not
-        ``valid`` or no power arrives."""
+        ``valid`` or no power arrives (``toa_s`` also where no path of the cell's own arrived)."""
         p, pl, pl2, pc, ps, pe = self.moments
         ok = np.asarray(valid).ravel() & (p > 0)
         safe = np.where(ok, p, 1.0)
@@ -148,8 +148,10 @@ class ChannelSums:
         k = np.where(
             (self.strongest > 0) & (rest <= self.strongest * 1e-12), K_FACTOR_RANGE_DB[1], k
         )
+        # a cell whose power came only through the local mean (its neighbours' rays; with very
+        # few rays) has no path of its own: no earliest arrival (NaN, not +inf)
         out = {
-            "toa_s": self.earliest_m / c,
+            "toa_s": np.where(np.isfinite(self.earliest_m), self.earliest_m / c, np.nan),
             "mean_delay_s": mean_m / c,
             "delay_spread_s": spread_m / c,
             "aoa_azimuth_deg": az,

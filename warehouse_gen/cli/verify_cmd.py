@@ -29,7 +29,9 @@ def verify(directory, as_json):
         for p in result["problems"]:
             click.echo(f"problem: {p}")
         if result["ok"]:
-            click.echo(f"OK: {plural(result['shards'], 'shard')} match the manifest")
+            n = result["shards"]  # scene and label shards (whgen info counts scene shards)
+            click.echo("OK: the one shard matches the manifest" if n == 1 else
+                       f"OK: all {n} shards (scene and label) match the manifest")  # fmt: skip
         else:
             click.echo(f"{plural(len(result['problems']), 'problem')} in {directory}", err=True)
     sys.exit(0 if result["ok"] else 1)

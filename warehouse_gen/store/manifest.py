@@ -137,7 +137,7 @@ def read_manifest(directory) -> dict:
         raise ShardError(f"{path}: 'shards' must be a list")
     for rec in shards:
         name = rec.get("file", "") if isinstance(rec, dict) else ""
-        if not _plain_name(name):
+        if not plain_shard_name(name):
             raise ShardError(
                 f"{path}: shard entry {name!r} is not a plain file name in the dataset"
             )
@@ -153,12 +153,12 @@ def read_manifest(directory) -> dict:
         for rec in entry.get("shards", []):
             scene = rec.get("scene_file", "") if isinstance(rec, dict) else ""
             file = rec.get("file") if isinstance(rec, dict) else rec
-            if not _plain_name(scene) or file != label_file(set_name, scene):
+            if not plain_shard_name(scene) or file != label_file(set_name, scene):
                 raise ShardError(
                     f"{path}: label shard {file!r} is not labels/{set_name}/<scene shard>"
                 )
         stale = entry.get("stale", [])
-        if not isinstance(stale, list) or not all(_plain_name(s) for s in stale):
+        if not isinstance(stale, list) or not all(plain_shard_name(s) for s in stale):
             raise ShardError(f"{path}: label set {set_name!r}: 'stale' must list scene shards")
     return data
 
@@ -173,7 +173,9 @@ def stale_label_sets(manifest: dict) -> dict[str, list[str]]:
     }
 
 
-def _plain_name(name) -> bool:
+def plain_shard_name(name) -> bool:
+    """Whether a manifest's ``name`` is a scene shard's file name in the dataset folder (no
+    path, no ``..``): what the CLI, ``whgen verify`` and the loader accept."""
     return isinstance(name, str) and bool(SHARD_FILE.match(name)) and ".." not in name
 
 
