@@ -91,7 +91,7 @@ def test_install_hints_work_for_a_clone(dataset, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "torch", None)
     r = run("train", dataset, "--task", "stage1", "--model", "mlp", "--out", tmp_path / "m.pt")
     assert r.exit_code == 1 and "pip install torch" in r.output
-    assert "--index-url https://download.pytorch.org/whl/cpu" in r.output
+    assert "torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in r.output  # README's
 
 
 def test_ci_runs_the_readmes_test_command_and_the_readme_says_how_to_get_cpu_torch():

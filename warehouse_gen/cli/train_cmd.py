@@ -20,9 +20,9 @@ def _torch():
         import torch  # noqa: F401
     except ImportError:
         raise click.ClickException(
-            "training needs PyTorch: pip install torch (the CPU build: pip install torch "
-            "--index-url https://download.pytorch.org/whl/cpu; in a clone of whgen: "
-            "pip install -e '.[train]')"
+            "training needs PyTorch: pip install torch==2.13.0 (the CPU build: pip install "
+            "torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu; in a clone of "
+            "whgen: pip install -e '.[train]')"
         ) from None
 
 
