@@ -276,7 +276,10 @@ def test_radio_sets_write_channel_maps_with_units_and_verify_checks_them(dataset
         assert np.isfinite(toa[valid]).mean() > 0.9 and np.nanmin(toa) > 0
     with h5py.File(dataset / m["labels"]["plain"]["shards"][0]["file"], "r") as f:
         assert "toa_s" not in f
-    assert run("verify", dataset).exit_code == 0
+    ok = run("verify", dataset)
+    n_label = sum(len(e["shards"]) for e in m["labels"].values())
+    assert ok.exit_code == 0 and n_label > len(m["shards"]) > 1
+    assert f"OK: {len(m['shards'])} scene shards and {n_label} label shards match" in ok.output
     with h5py.File(path, "r+") as f:  # a valid cell without finite power: verify names it
         cell = tuple(np.argwhere(f["valid"][...].astype(bool))[0])
         f["rss_dbm"][cell] = np.nan

@@ -76,7 +76,7 @@ def test_counts_read_right_in_the_singular(tmp_path):
     text = run("info", out).output
     assert "1 sample, 1 sequence, 1 shard" in text and "(1 frame per sequence)" in text
     assert not re.search(r"\b1 (shards|samples|sequences|frames|maps)\b", text), text
-    assert "OK: the one shard matches the manifest" in run("verify", out).output
+    assert "OK: 1 scene shard matches the manifest" in run("verify", out).output
 
 
 def test_install_hints_work_for_a_clone(dataset, tmp_path, monkeypatch):

@@ -29,9 +29,12 @@ def verify(directory, as_json):
         for p in result["problems"]:
             click.echo(f"problem: {p}")
         if result["ok"]:
-            n = result["shards"]  # scene and label shards (whgen info counts scene shards)
-            click.echo("OK: the one shard matches the manifest" if n == 1 else
-                       f"OK: all {n} shards (scene and label) match the manifest")  # fmt: skip
+            n, labels = result["scene_shards"], result["label_shards"]
+            what = plural(n, "scene shard") + (
+                f" and {plural(labels, 'label shard')}" if labels else ""
+            )
+            agree = "matches" if n + labels == 1 else "match"
+            click.echo(f"OK: {what} {agree} the manifest")
         else:
             click.echo(f"{plural(len(result['problems']), 'problem')} in {directory}", err=True)
     sys.exit(0 if result["ok"] else 1)

@@ -291,4 +291,6 @@ def verify_dataset(directory) -> dict:
             problems.append(f"{rel}: not listed in the manifest")
         else:
             warnings.append(f"{rel}: not listed in the manifest")
-    return {"ok": not problems, "problems": problems, "warnings": warnings, "shards": n_files}
+    n_scene = len(m.get("shards", []))
+    return {"ok": not problems, "problems": problems, "warnings": warnings, "shards": n_files,
+            "scene_shards": n_scene, "label_shards": n_files - n_scene}  # fmt: skip
