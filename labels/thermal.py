@@ -5,8 +5,9 @@ so an insulating cell really insulates), solved with a sparse direct factorisati
 Boundaries (the room's walls): fixed temperature (Dirichlet, half a cell from the centres),
 convective (``-k dT/dn = h (T - T_amb)``) or insulated. Cells can also be held at a fixed
 temperature (``fixed``). Cells that no conducting path joins to a wall or a fixed cell have no
-determined temperature and take a given value; a source among them is refused. The model is 2-D: powers are per metre of height [W/m], conductivities
-[W/(m K)], so temperatures are those of a horizontal slice.
+determined temperature and take a given value; a source among them is refused. The model is
+2-D: powers are per metre of height [W/m], conductivities [W/(m K)], so temperatures are those
+of a horizontal slice.
 """
 
 from __future__ import annotations
@@ -83,6 +84,9 @@ class EnclosedSource(LabelInputError):
     """A heat source in cells that no conducting path joins to a heat sink (no steady state);
     ``cell`` is its ``(row, column)``."""
 
+    def __reduce__(self):  # rebuilt from the cell, not the message (pickled out of a worker)
+        return (EnclosedSource, (self.cell,))
+
     def __init__(self, cell):
         self.cell = cell
         super().__init__(
@@ -105,15 +109,18 @@ def solve_steady_heat(k, q, cell_size_m, boundaries, fixed=None, fixed_value=Non
     boundaries : dict with keys "x0", "x1", "y0", "y1" -> Boundary
     fixed : (ny, nx) bool, optional
         Cells held at ``fixed_value`` (Dirichlet cells inside the domain).
-    floating_value : float
+    floating_value : float, same unit as the boundary values (default NaN)
         Temperature of the *floating* cells: those that no path of non-zero face conductance
         joins to a fixed or convective wall or to a fixed cell (a zero-k cell, a pocket walled
         in by zero-k cells, a room with insulated walls). Any constant solves their equations,
         so they get this one. A source among them has no steady state: :class:`EnclosedSource`.
+        (Only k = 0 exactly disconnects: a pocket walled in by k = 1e-12 is solved, and a source
+        in it comes out enormously hot.)
 
     Returns
     -------
     T : (ny, nx) float64
+        Floating cells hold ``floating_value``, fixed cells ``fixed_value``.
     """
     # scipy.sparse is imported here, not with the module: every whgen command imports the label
     # configs, and only a heat label solves (about 0.35 s of each command's start-up)

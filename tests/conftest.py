@@ -18,6 +18,7 @@ except ImportError:  # Windows: each xdist worker builds its own copy of a share
 # threads made one 4-epoch tiny run take 49 s instead of 4.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import numpy as np
 import pytest
 
 from warehouse_gen.config import DatasetConfig, from_dict
@@ -179,3 +180,19 @@ def files_of(root) -> dict:
         str(p.relative_to(root)): (p.stat().st_size, p.stat().st_mtime_ns) if p.is_file() else None
         for p in sorted(root.rglob("*"))
     }
+
+
+#: Material names of :func:`light_heat_room`'s ids.
+LIGHT_HEAT_NAMES = {0: "concrete", 2: "cardboard"}
+
+
+def light_heat_room(boxes=(), mats=()):
+    """The light and heat tests' room: 20 x 20 x 8 m on a concrete floor slab, its six planes,
+    and ``boxes`` ((lo, hi) metres) of material ids ``mats`` (2: cardboard)."""
+    from labels import LabelScene, room_planes
+    from warehouse_gen.geometry import boxes_to_mesh
+
+    shell = [[[-1, -1, -1], [21, 21, 0]]]
+    mesh = boxes_to_mesh(np.array(shell + list(boxes), float), [0] + list(mats))
+    bounds = ((0.0, 0.0, 0.0), (20.0, 20.0, 8.0))
+    return LabelScene(mesh, LIGHT_HEAT_NAMES, bounds, room_planes(bounds))

@@ -166,6 +166,8 @@ def test_label_entries_pointing_outside_are_refused(dataset):
     (dataset / "manifest.json").write_text(json.dumps(m))
     result = run("verify", dataset)
     assert result.exit_code == 1 and "is not labels/x/" in result.output
+    with pytest.raises(DatasetError, match="not a file of the dataset"):  # nor does the loader
+        WhgenDataset(dataset, m["shards"][0]["split"], "stage2", label="x")
 
 
 def rewrite_shard(dataset, edit):

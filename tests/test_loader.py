@@ -64,11 +64,13 @@ def test_stage2_view_gives_label_targets_and_masks(dataset):
     assert windowed[0]["depth"].shape == (2, 32, 32) and len(windowed) == 2 * (FRAMES - 2)
     for view in (ds, windowed):  # every item, the last of each shard among them
         for i in range(len(view)):
-            item, s = view[i], int(view[i]["sample_index"])
+            item = view[i]
+            s = int(item["sample_index"])
             np.testing.assert_array_equal(item["target"], depth_of(dataset, s, "rqmap", "radio"))
             np.testing.assert_array_equal(item["valid"], depth_of(dataset, s, "valid", "radio") > 0)
             for j in range(view.window):  # the window ends at the target's own frame
-                np.testing.assert_array_equal(item["depth"][j], depth_of(dataset, s - 1 + j))
+                frame = s - view.window + 1 + j
+                np.testing.assert_array_equal(item["depth"][j], depth_of(dataset, frame))
             if not view.window:
                 np.testing.assert_array_equal(item["depth"], depth_of(dataset, s))
     with pytest.raises(DatasetError, match="no label set 'nope'"):

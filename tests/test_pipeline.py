@@ -97,12 +97,14 @@ def test_each_sample_is_its_sequence_at_t0_plus_frame_dt_with_its_own_noise(tmp_
         a = {name: arrays[(shard, name)] for f, name in arrays if f == shard}
         for j, index in enumerate(a["sample_index"].tolist()):
             spec = sequence_spec(cfg, int(a["base_scene"][j]), int(a["variant"][j]))
-            assert a["time_s"][j] == spec.t0_s + 0.25 * int(a["frame_index"][j])
+            assert a["time_s"][j] == spec.t0_s + cfg.sequences.dt_s * int(a["frame_index"][j])
             scene = spec.scene_at(float(a["time_s"][j]), sample_rng(cfg.seed, index))
             np.testing.assert_array_equal(render_depth(scene, cfg.grid_spec()), a["depth"][j])
             clean = render_depth(spec.scene_at(float(a["time_s"][j])), cfg.grid_spec())
             noise_seen |= not np.array_equal(clean, a["depth"][j])
-            word = np.random.SeedSequence(7, spawn_key=(2, index)).generate_state(1, np.uint64)
+            word = np.random.SeedSequence(cfg.seed, spawn_key=(2, index)).generate_state(
+                1, np.uint64
+            )
             assert a["seed"][j] == word[0]
     assert noise_seen  # the fill noise shows in the depth, so its draw is checked too
 
@@ -123,7 +125,8 @@ def test_every_shard_is_written_under_a_temporary_name_then_renamed(tmp_path, mo
     out = tmp_path / "ds"
     generate_dataset(tiny_config(), out)
     label_dataset(out, resolve_label_sets(read_manifest(out), kinds=["light", "heat"]))
-    assert len(written) == 3 * 6 and all(TMP_NAME.search(n) for n in written), written
+    n_scene = len(read_manifest(out)["shards"])  # each written as a scene, a light, a heat shard
+    assert len(written) == 3 * n_scene and all(TMP_NAME.search(n) for n in written), written
 
 
 def test_seed_changes_the_data(tmp_path, tiny):

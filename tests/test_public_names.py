@@ -30,7 +30,7 @@ WHITE_BOX = {
     "tests/test_channel_maps.py": "the channel sums of each mechanism",
     "tests/test_radio_physics.py": "antenna patterns, Fresnel and slab formulas",
     "tests/test_radio_scenes.py": "the threaded stages' float64 sums",
-    "tests/test_light_heat_physics.py": "the heat solver's own unit tests",
+    "tests/test_heat_physics.py": "the heat solver's own unit tests",
     "tests/test_depth_direct.py": "the height-map caster against the depth renderer",
     "tests/test_box_tops.py": "the box-top height maps and sheet heights",
     # the generator's and trainer's parts, each on its own

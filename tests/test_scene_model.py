@@ -209,14 +209,14 @@ def test_ood_removes_exactly_the_bays_touching_areas_1_and_4_in_every_variant():
     rects = [area_rects_m(config.areas, 50, 50)[n] for n in ("area1", "area4")]
     for variant in (0, 1, 2):
         spec = sequence_spec(config, 0, variant)
-        edited = sequence_spec(DatasetConfig(augment=config.augment), 0, variant)
+        plain = sequence_spec(DatasetConfig(augment=config.augment), 0, variant)  # no OOD edit
         y0, x0 = spec.layout.row_y0_m[:, None, None], spec.layout.half_x0_m[None, :, None]
         bx0 = x0 + 2.7 * np.arange(7)[None, None, :]
         touches = np.zeros(spec.layout.present.shape, dtype=bool)
         for ax0, ay0, ax1, ay1 in rects:
             touches |= (bx0 <= ax1) & (bx0 + 2.7 >= ax0) & (y0 <= ay1) & (y0 + 2.2 >= ay0)
-        np.testing.assert_array_equal(spec.layout.present, edited.layout.present & ~touches)
-        assert touches.any() and (edited.layout.present & ~touches).sum() > 80
+        np.testing.assert_array_equal(spec.layout.present, plain.layout.present & ~touches)
+        assert touches.any() and (plain.layout.present & ~touches).sum() > 80
 
 
 def test_ood_removes_every_rack_in_areas_1_and_4():

@@ -163,7 +163,7 @@ class BatchReads:
             frames = np.concatenate([(sample[:, None] + np.arange(-k, 0)).ravel(), sample])
             both = self._fill(frames, "depth", np.empty((b * (k + 1),) + shape, self.dtype))
             out["depth"] = both[: b * k].reshape((b, k) + shape)
-            out["target"] = both[b * k :]
+            out["target"] = both[b * k :].copy()  # its own array: keeping it keeps no windows
             return out
         if k:
             frames = (sample[:, None] + np.arange(-k + 1, 1)).ravel()

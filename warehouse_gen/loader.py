@@ -39,6 +39,7 @@ from .store import (
     MANIFEST,
     draw_fields,
     file_matches,
+    label_file,
     plain_shard_name,
 )
 from .text import plural
@@ -179,8 +180,9 @@ class WhgenDataset(BatchReads):
         entry = sets[label]
         if entry.get("stale"):
             raise DatasetStateError(
-                f"{self.root}: label set {label!r} has {plural(len(entry['stale']), 'stale shard')} "
-                f"(their scene shards were rebuilt); run `whgen label {self.root}`"
+                f"{self.root}: label set {label!r} has "
+                f"{plural(len(entry['stale']), 'stale shard')} (their scene shards were rebuilt); "
+                f"run `whgen label {self.root}`"
             )
         field = target_field or DEFAULT_TARGET.get(entry.get("kind"))
         # the set's maps and units (sets labelled before they were listed: the kind's own)
@@ -189,6 +191,13 @@ class WhgenDataset(BatchReads):
             raise DatasetError(
                 f"{self.root}: label set {label!r} has no map {field!r} (has: {', '.join(maps)})"
             )
+        for r in entry.get("shards", []):  # the check the CLI's manifest reader makes
+            scene = r.get("scene_file") if isinstance(r, dict) else None
+            if not plain_shard_name(scene) or r.get("file") != label_file(label, scene):
+                name = r.get("file") if isinstance(r, dict) else r
+                raise DatasetError(
+                    f"{self.root}: label set {label!r} names {name!r}, not a file of the dataset"
+                )
         self.label, self.target_field = label, field
         self._label_files = {r["scene_file"]: r for r in entry.get("shards", [])}
 
