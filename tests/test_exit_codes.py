@@ -158,6 +158,9 @@ CASES = [
     (["export", "DS", "--format", "glb", "--out", "ROOT/exists.glb"], "refused", "--overwrite"),
     (["export", "BROKEN", "--format", "glb", "--out", "NEW/s.glb"], "damaged", "BROKEN_TRAIN"),
     (["import", "ROOT/missing.ply", "--out", "NEW"], "bad input", "missing.ply: no such file"),
+    (["import", "ROOT", "--out", "NEW"], "bad input", "MESH: File"),  # a folder for the mesh
+    (["label", "ROOT/notes.txt"], "bad input", "DIRECTORY: Directory"),  # a file for the folder
+    (["verify", "ROOT/notes.txt"], "bad input", "notes.txt' is a file"),
     (["import", "ROOT/scan.ply", "--out", "NEW", "--materials", "ROOT/bad-materials.yaml"],
      "bad input", "unobtainium"),
     (["import", "ROOT/scan.ply", "--out", "DS"], "refused", "--overwrite"),
@@ -195,6 +198,16 @@ def test_exit_code_matches_the_readme_table(world, args, category, fragment):
     assert files_of(world["ROOT"]) == before  # nothing written, nothing changed
     if category == "refused" and "--plots" in args:
         assert "dataset " not in result.output  # refused before the summary was printed
+
+
+@pytest.mark.parametrize("args", [a for a, _, f in CASES if f.startswith(("MESH:", "DIRECTORY:"))
+                                  or "' is a file" in f])  # fmt: skip
+def test_a_path_of_the_wrong_kind_is_one_line_not_a_usage_block(world, args):
+    """A file where a folder is needed (or a folder for a file) is bad input like any other:
+    one ``Error:`` line naming the argument, not click's usage block."""
+    result = CliRunner().invoke(main, fill(args, world))
+    assert_handled(result, exit_code_table()["bad input"])
+    assert "Usage:" not in result.output and result.output.count("\n") == 1, result.output
 
 
 def test_every_subcommand_has_cases():

@@ -12,17 +12,17 @@ from warehouse_gen.exchange import (
     read_sample_scene,
 )
 
-from .options import overwrite_option, translate_errors
+from .options import PathArg, overwrite_option, translate_errors
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @click.option("--index", type=click.IntRange(min=0), default=0, show_default=True,
               help="Global sample index.")  # fmt: skip
 @click.option("--format", "fmt", type=click.Choice(FORMATS), required=True,
               help="glb, obj (+ .mtl), ply (material_id / kind_id face properties) or "
                    "mitsuba (XML + meshes/ for Sionna RT).")  # fmt: skip
-@click.option("--out", "out_path", required=True, type=click.Path(dir_okay=False),
+@click.option("--out", "out_path", required=True, type=PathArg(dir_okay=False),
               help="Output file (the XML for mitsuba).")  # fmt: skip
 @click.option("--frequency-hz", type=float, default=DEFAULT_FREQUENCY_HZ, show_default=True,
               help="mitsuba: frequency of the non-ITU materials' permittivity.")  # fmt: skip

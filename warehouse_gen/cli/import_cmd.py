@@ -10,12 +10,12 @@ from warehouse_gen.exchange.meshimport import UP_ROTATIONS
 from warehouse_gen.pipeline import import_mesh
 from warehouse_gen.scene import MATERIALS
 
-from .options import overwrite_option, translate_errors
+from .options import PathArg, overwrite_option, translate_errors
 
 
 @click.command(name="import")
-@click.argument("mesh", type=click.Path(dir_okay=False))
-@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output directory.")
+@click.argument("mesh", type=PathArg(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=PathArg(), help="Output directory.")
 @click.option(
     "--scale",
     type=float,
@@ -33,7 +33,7 @@ from .options import overwrite_option, translate_errors
 @click.option(
     "--materials",
     "materials_path",
-    type=click.Path(dir_okay=False),
+    type=PathArg(dir_okay=False),
     default=None,
     help="JSON or YAML mapping of the mesh's material keys to whgen materials, e.g. "
     '{"0": "concrete", "1": {"material": "wood", "thickness_m": 0.05}}.',

@@ -8,13 +8,13 @@ import click
 
 from warehouse_gen.report import dataset_info, format_info
 
-from .options import json_option, overwrite_option, translate_errors
+from .options import PathArg, json_option, overwrite_option, translate_errors
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @json_option
-@click.option("--plots", "plots_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--plots", "plots_path", type=PathArg(dir_okay=False), default=None,
               is_flag=False, flag_value="whgen-stats.png",
               help="Also write a PNG of label histograms and radio path loss vs distance "
                    "(default file whgen-stats.png).")  # fmt: skip

@@ -11,6 +11,7 @@ from warehouse_gen.text import plural
 
 from .options import (
     BadInput,
+    PathArg,
     backend_options,
     overwrite_option,
     translate_errors,
@@ -20,7 +21,7 @@ from .progress import Progress
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @click.option(
     "--labels",
     "kinds",

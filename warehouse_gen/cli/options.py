@@ -24,11 +24,21 @@ class BadInput(click.ClickException):
     exit_code = EXIT_BAD_INPUT
 
 
+class PathArg(click.Path):
+    """``click.Path`` whose refusals (a file where a folder is needed, a folder for a file, a
+    missing file) are one ``Error:`` line naming the argument (exit 2), like every other bad
+    input, not click's usage block."""
+
+    def fail(self, message, param=None, ctx=None):
+        name = param.human_readable_name if param is not None else "path"
+        raise BadInput(f"{name}: {message}")
+
+
 def presets_option(f):
     return click.option(
         "--presets",
         "presets_path",
-        type=click.Path(dir_okay=False),
+        type=PathArg(dir_okay=False),
         default=None,
         help="Presets file to read instead of the bundled datasets.yaml.",
     )(f)

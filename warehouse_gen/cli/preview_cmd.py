@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import click
 
-from .options import overwrite_option, translate_errors
+from .options import PathArg, overwrite_option, translate_errors
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @click.option("--index", type=click.IntRange(min=0), default=None,
               help="Global sample index (default 0 unless --sequence is given).")  # fmt: skip
 @click.option("--sequence", type=click.IntRange(min=0), default=None,
               help="Draw a strip of frames of this sequence over time instead.")  # fmt: skip
 @click.option("--frames", type=click.IntRange(min=1, max=32), default=None,
               help="Frames in a --sequence strip (default 6).")  # fmt: skip
-@click.option("--out", "out_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--out", "out_path", type=PathArg(dir_okay=False), default=None,
               help="PNG file (default whgen-preview-<index>.png or -seq<sequence>.png here).")  # fmt: skip
 @overwrite_option("picture")
 @translate_errors

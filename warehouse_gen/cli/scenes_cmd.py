@@ -10,6 +10,7 @@ from warehouse_gen.store import stale_label_sets
 from warehouse_gen.text import plural
 
 from .options import (
+    PathArg,
     backend_options,
     overwrite_option,
     presets_option,
@@ -23,7 +24,7 @@ from .progress import Progress
 @click.option(
     "--preset", required=True, help="Preset name from datasets.yaml (see `whgen presets`)."
 )
-@click.option("--out", "out_dir", required=True, type=click.Path(), help="Output directory.")
+@click.option("--out", "out_dir", required=True, type=PathArg(), help="Output directory.")
 @click.option(
     "--seed",
     type=click.IntRange(min=0, max=2**63 - 1),

@@ -11,7 +11,7 @@ from warehouse_gen.loader import DatasetError
 from warehouse_gen.store import read_manifest
 from warehouse_gen.train import DEVICES, TASKS
 
-from .options import BadInput, json_option, translate_errors
+from .options import BadInput, PathArg, json_option, translate_errors
 from .progress import stderr_is_terminal
 
 
@@ -27,7 +27,7 @@ def _torch():
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @click.option("--task", type=click.Choice(list(TASKS)), required=True,
               help="stage1: predict the next depth map from --window past ones "
                    "(self-supervised); radio, light, heat: depth map -> that label map; "
@@ -35,9 +35,9 @@ def _torch():
 @click.option("--model", "model_name", type=click.Choice(["vit", "cnn", "mlp"]), required=True,
               help="Backbone of about 0.6 M parameters: ViT encoder, U-Net CNN or patch MLP.")  # fmt: skip
 @click.option(
-    "--out", "out_path", type=click.Path(dir_okay=False), required=True, help="Checkpoint to write."
+    "--out", "out_path", type=PathArg(dir_okay=False), required=True, help="Checkpoint to write."
 )
-@click.option("--init", "init_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--init", "init_path", type=PathArg(dir_okay=False), default=None,
               help="Start from this checkpoint (fine-tune the stage-1 geometry model).")  # fmt: skip
 @click.option("--fresh-head", is_flag=True,
               help="With --init: draw the output layer afresh, keep the rest of the model.")  # fmt: skip
@@ -72,7 +72,7 @@ def _torch():
                    "as a validation split scored after every epoch.")  # fmt: skip
 @click.option("--amp/--no-amp", default=None,
               help="Mixed precision (float16 autocast + gradient scaling); default: on CUDA only.")  # fmt: skip
-@click.option("--resume", "resume_path", type=click.Path(dir_okay=False), default=None,
+@click.option("--resume", "resume_path", type=PathArg(dir_okay=False), default=None,
               help="Go on from this checkpoint (its weights, optimizer state and epoch) up to "
                    "--epochs; every epoch rewrites --out, so an interrupted run resumes from it.")  # fmt: skip
 @translate_errors
@@ -200,8 +200,8 @@ def format_epoch(stats: dict) -> str:
 
 
 @click.command()
-@click.argument("checkpoint", type=click.Path(dir_okay=False, exists=True))
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("checkpoint", type=PathArg(dir_okay=False, exists=True))
+@click.argument("directory", type=PathArg(file_okay=False))
 @click.option("--split", default="test", show_default=True, help="Split to score.")
 @json_option
 @translate_errors

@@ -10,11 +10,11 @@ import click
 from warehouse_gen.store import verify_dataset
 from warehouse_gen.text import plural
 
-from .options import json_option, translate_errors
+from .options import PathArg, json_option, translate_errors
 
 
 @click.command()
-@click.argument("directory", type=click.Path(file_okay=False))
+@click.argument("directory", type=PathArg(file_okay=False))
 @json_option
 @translate_errors
 def verify(directory, as_json):
