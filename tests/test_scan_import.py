@@ -408,3 +408,50 @@ def test_mitsuba_scenes_whgen_cannot_place_are_refused(tmp_path, xml, message):
     r = CliRunner().invoke(main, ["import", str(path), "--out", str(tmp_path / "x")])
     assert r.exit_code == 2 and message in r.output, r.output
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("slabs", ["material", "volume"])
+def test_a_scan_exported_for_sionna_keeps_each_materials_own_thickness(scan_ply, tmp_path, slabs):
+    """The Mitsuba export of an imported scan: every BSDF's thickness is the thickness its
+    surfaces have in whgen (concrete sheets 0.2 m and metal 2 mm, the materials' typical
+    thickness; the partition 0.04 m from the mapping), in either slab mode."""
+    import xml.etree.ElementTree as ET
+
+    from warehouse_gen.exchange import export_scene, read_sample_scene
+
+    import_mesh(scan_ply, tmp_path / "ds", ImportConfig(materials=MAPPING, resolution=40))
+    scene, _ = read_sample_scene(tmp_path / "ds", 0)
+    xml = tmp_path / f"{slabs}.xml"
+    export_scene(scene, xml, "mitsuba", slabs=slabs)
+    got = {b.get("id"): float(b.find("float[@name='thickness']").get("value"))
+           for b in ET.parse(xml).getroot().iter("bsdf")}  # fmt: skip
+    assert got == {"mat-concrete-t200mm": 0.2, "mat-metal-t2mm": 0.002, "mat-wood-t40mm": 0.04}
+
+
+def test_a_wall_a_few_centimetres_off_the_plan_bounds_is_flattened_onto_them(tmp_path):
+    """A scanned wall is never perfectly flat: a vertex of the x = 0 wall 3 cm inside the room
+    is put back on the wall's plane (x = 0), and the wall stays a wall."""
+    v, f, ids = scan_mesh()
+    on_x0 = (np.abs(v[f][:, :, 0]) < 1e-9).all(axis=1)
+    only = [i for i in np.unique(f[on_x0]) if not np.isin(i, f[~on_x0]).any()]
+    assert only, "the example scan has a vertex only the x = 0 wall uses"
+    v = v.copy()
+    v[only[0], 0] = 0.03
+    out = tmp_path / "ds"
+    manifest, report = import_mesh(write_ply(tmp_path / "s.ply", v, f, ids), out,
+                                   ImportConfig(resolution=40))  # fmt: skip
+    surface = read_scenes(out / "train-00000-of-00001.h5")[0].surface
+    assert surface.vertices[only[0], 0] == pytest.approx(-manifest["import_offset_m"][0], abs=1e-6)
+    assert report.kinds["wall"] == 8
+
+
+def test_mapping_keys_the_mesh_does_not_use_are_reported(scan_ply, tmp_path):
+    mapping = {**MAPPING, "9": MaterialEntry("glass")}
+    _, report = import_mesh(
+        scan_ply, tmp_path / "ds", ImportConfig(materials=mapping, resolution=40)
+    )
+    assert report.unused_keys == ["9"]
+    (tmp_path / "m.yaml").write_text('"0": concrete\n"1": metal\n"2": wood\n"9": glass\n')
+    r = CliRunner().invoke(main, ["import", str(scan_ply), "--out", str(tmp_path / "cli"),
+                                  "--materials", str(tmp_path / "m.yaml")])  # fmt: skip
+    assert r.exit_code == 0 and "mapping keys not in the mesh: '9'" in r.output, r.output

@@ -5,10 +5,10 @@ Formats: ``glb`` (one mesh and one PBR material per whgen material, +Y up as glT
 ``material_id`` and ``kind_id`` with whgen's ids), and ``mitsuba`` (a Mitsuba 3 XML scene with
 one PLY mesh per material and ITU radio materials, loadable by Sionna RT's ``load_scene``).
 
-``glb``, ``obj`` and ``ply`` carry a *whgen export marker* (:func:`export_marker`: the file's up
-axis, the room interior in the file's coordinates and the material names of the ids) in the
-glTF ``asset.extras``, an OBJ comment and a PLY header comment, so that ``whgen import`` reads
-whgen's own files back as the same room with the same materials.
+All four carry a *whgen export marker* (:func:`export_marker`: the file's up axis, the room
+interior in the file's coordinates and the material names of the ids) in the glTF
+``asset.extras``, an OBJ comment, a PLY header comment and an XML comment, so that ``whgen
+import`` reads whgen's own files back as the same room with the same materials.
 """
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ VOLUME_THICKNESS_STEP_M = 0.01
 SLAB_MODES = ("material", "volume")
 
 
-def face_thickness_m(scene: Scene, slabs: str = "volume") -> np.ndarray:
+def face_thickness_m(scene: Scene, slabs: str = "material") -> np.ndarray:
     """(nt,) metres: the slab thickness of each triangle of :func:`scene_to_mesh` for tools that
     treat every surface as a thin slab (Sionna RT), by :data:`SLAB_MODES` ``slabs``. With
     ``volume`` a box face gets half the box's extent along its normal, so a ray crossing the box
