@@ -254,6 +254,22 @@ def test_ceiling_detection_and_the_ceiling_option(tmp_path):
     assert heights(tmp_path / "b").max() == pytest.approx(4.0, abs=5.0 / 1024)
 
 
+def test_a_level_under_two_metres_is_no_ceiling(tmp_path):
+    """The example room scaled to 1.8 m high: its top sheet lies under MIN_CEILING_HEIGHT_M (2 m)
+    above the floor, so it is an obstacle like a table top, not the ceiling (the room then
+    reaches the top vertex); at half scale (3 m) it is the ceiling."""
+    from warehouse_gen.exchange.meshimport.levels import MIN_CEILING_HEIGHT_M
+
+    for scale, found in ((0.3, False), (0.5, True)):
+        v, f, ids = scan_mesh(scale=scale)
+        assert (v[:, 2].max() < MIN_CEILING_HEIGHT_M) == (not found)
+        _, report = import_mesh(write_ply(tmp_path / f"s{scale}.ply", v, f, ids),
+                                tmp_path / f"ds{scale}", ImportConfig(resolution=20))  # fmt: skip
+        assert report.placement.ceiling_found == found
+        assert report.kinds.get("ceiling", 0) == (2 if found else 0)
+        assert report.placement.size_m[2] == pytest.approx(v[:, 2].max())
+
+
 def test_find_solids_rewinds_inside_out_boxes_and_keeps_touching_boxes_apart():
     a = trimesh.creation.box(bounds=[[0, 0, 0], [1, 1, 1]])
     b = trimesh.creation.box(bounds=[[1, 0, 0], [2, 1, 1]])  # shares the face x = 1 with a

@@ -17,6 +17,8 @@ LEVEL_COVERAGE = 0.5
 #: |n_z| above which a triangle is horizontal, below which (as |n_z|) it is vertical.
 HORIZONTAL_COS = 0.99
 VERTICAL_COS = 0.01
+#: A level lower than this above the floor is no ceiling (a table, a mezzanine, a rack top).
+MIN_CEILING_HEIGHT_M = 2.0
 
 
 @dataclass(frozen=True)
@@ -130,8 +132,8 @@ def classify_and_place(vertices, faces, solid, config: ImportConfig, room=None):
     elif room is not None:
         ceil_z, ceiling_found = float(hi[2]), True
     else:
-        high = [z for z in levels(-1) if z >= floor_z + 2.0] or [
-            z for z in levels(+1) if z >= floor_z + 2.0
+        high = [z for z in levels(-1) if z >= floor_z + MIN_CEILING_HEIGHT_M] or [
+            z for z in levels(+1) if z >= floor_z + MIN_CEILING_HEIGHT_M
         ]
         ceil_z, ceiling_found = (max(high), True) if high else (float(hi[2]), False)
     tri = v[faces]  # before any flattening: the tests below read the mesh as given
