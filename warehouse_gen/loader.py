@@ -39,7 +39,7 @@ from .store import (
     MANIFEST,
     draw_fields,
     file_matches,
-    label_file,
+    plain_label_record,
     plain_shard_name,
 )
 from .text import plural
@@ -192,8 +192,7 @@ class WhgenDataset(BatchReads):
                 f"{self.root}: label set {label!r} has no map {field!r} (has: {', '.join(maps)})"
             )
         for r in entry.get("shards", []):  # the check the CLI's manifest reader makes
-            scene = r.get("scene_file") if isinstance(r, dict) else None
-            if not plain_shard_name(scene) or r.get("file") != label_file(label, scene):
+            if not plain_label_record(label, r):
                 name = r.get("file") if isinstance(r, dict) else r
                 raise DatasetError(
                     f"{self.root}: label set {label!r} names {name!r}, not a file of the dataset"

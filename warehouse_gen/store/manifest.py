@@ -151,9 +151,8 @@ def read_manifest(directory) -> dict:
         if not LABEL_NAME.match(str(set_name)) or not isinstance(entry, dict):
             raise ShardError(f"{path}: label set {set_name!r} has a name or entry whgen refuses")
         for rec in entry.get("shards", []):
-            scene = rec.get("scene_file", "") if isinstance(rec, dict) else ""
             file = rec.get("file") if isinstance(rec, dict) else rec
-            if not plain_shard_name(scene) or file != label_file(set_name, scene):
+            if not plain_label_record(set_name, rec):
                 raise ShardError(
                     f"{path}: label shard {file!r} is not labels/{set_name}/<scene shard>"
                 )
@@ -171,6 +170,13 @@ def stale_label_sets(manifest: dict) -> dict[str, list[str]]:
         for name, entry in manifest.get("labels", {}).items()
         if entry.get("stale")
     }
+
+
+def plain_label_record(set_name: str, rec) -> bool:
+    """Whether a manifest's label-shard record ``rec`` names ``labels/<set_name>/<scene
+    shard>`` of a plain scene shard name: what the CLI, ``whgen verify`` and the loader accept."""
+    scene = rec.get("scene_file") if isinstance(rec, dict) else None
+    return plain_shard_name(scene) and rec.get("file") == label_file(set_name, scene)
 
 
 def plain_shard_name(name) -> bool:

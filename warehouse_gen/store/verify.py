@@ -249,7 +249,7 @@ def verify_dataset(directory) -> dict:
             scene_index[rec["file"]] = None
     if sum(int(r.get("samples", 0)) for r in m.get("shards", [])) != m.get("n_samples"):
         problems.append("manifest.json: shard sample counts do not add up to n_samples")
-    n_files = len(m.get("shards", []))
+    n_scene, n_label = len(m.get("shards", [])), 0
     for set_name, entry in m.get("labels", {}).items():
         if not LABEL_NAME.match(str(set_name)):
             problems.append(f"manifest.json: label set name {set_name!r} is not allowed")
@@ -267,7 +267,7 @@ def verify_dataset(directory) -> dict:
             _check_file(directory, rec, problems,
                         lambda f, where, n=n, idx=idx, k=kind, ch=ch: check_label_shard(
                             f, where, k, n, shape, idx, ch))  # fmt: skip
-            n_files += 1
+            n_label += 1
     stale = set()
     for set_name, scenes in stale_label_sets(m).items():
         for scene in scenes:
@@ -291,6 +291,5 @@ def verify_dataset(directory) -> dict:
             problems.append(f"{rel}: not listed in the manifest")
         else:
             warnings.append(f"{rel}: not listed in the manifest")
-    n_scene = len(m.get("shards", []))
-    return {"ok": not problems, "problems": problems, "warnings": warnings, "shards": n_files,
-            "scene_shards": n_scene, "label_shards": n_files - n_scene}  # fmt: skip
+    return {"ok": not problems, "problems": problems, "warnings": warnings,
+            "shards": n_scene + n_label, "scene_shards": n_scene, "label_shards": n_label}  # fmt: skip
