@@ -26,6 +26,8 @@ from .references import luebbers_by_hand
 HALF_PLANE_DB = 0.5
 #: Knife-edge chain against closed forms (grazing orthant probabilities, J(nu)).
 CLOSED_FORM_DB = 0.01
+#: The one-edge chain against the complex F(nu) (phase included): |A - F|.
+ONE_EDGE_FIELD_ABS = 1e-6
 #: Knife-edge chain against ITU-R P.526-15 section 4.3 (two edges, principal-edge method with
 #: the Tc correction) and section 4.4 (Epstein-Peterson with the C_N correction, large nu).
 P526_TWO_EDGES_DB = 1.0
@@ -138,11 +140,13 @@ def test_point_source_half_plane_mean_of_soft_and_hard_is_the_knife_edge():
 
 # --- knife edges -------------------------------------------------------------------------
 def test_one_knife_edge_is_j_of_nu():
-    """ITU-R P.526-15 section 4.1: the exact single-edge field, J(0) = 6.02 dB."""
-    for d1, d2, h in ((10, 20, 0.3), (5, 5, 0.5), (30, 30, -0.4), (10, 10, 0.0)):
+    """ITU-R P.526-15 section 4.1: the exact single-edge field, J(0) = 6.02 dB, and the complex
+    field itself, F(nu) = (1 + j)/2 int_nu^inf exp(-j pi t^2 / 2) dt (its phase too)."""
+    for d1, d2, h in ((10, 20, 0.3), (5, 5, 0.5), (30, 30, -0.4), (10, 10, 0.0), (3, 4, 1.0)):
         nu = h * np.sqrt(2 * (d1 + d2) / (LAM * d1 * d2))
         a = multi_edge_field([[d1, d2]], [[h]], LAM)[0]
         assert abs(20 * np.log10(abs(a) / abs(single_edge_field(nu)))) < CLOSED_FORM_DB
+        assert abs(a - single_edge_field(nu)) < ONE_EDGE_FIELD_ABS, (d1, d2, h)
 
 
 @pytest.mark.parametrize("n_edges", [2, 3, 6])

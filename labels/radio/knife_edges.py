@@ -145,12 +145,26 @@ def _chain(r, h, wavelength_m, nodes):
     prev_w = np.ones((p, 1))
     for m in range(1, n_edges + 2):
         cur_nodes = s_nodes[:, m - 1] if m <= n_edges else np.zeros((p, 1))
-        dh = (hh[:, m] - hh[:, m - 1])[:, None, None]
-        rm = r[:, m - 1][:, None, None]
+        dh = hh[:, m] - hh[:, m - 1]
+        rm = r[:, m - 1]
+        # The neighbour kernel exp(-j k dh^2/(2 rm) - j k C dh ds/rm - k ds^2/(2 rm)), ds = c_j -
+        # p_i (this edge's node minus the previous one's), C = e^{-j pi/4}, split as
+        # e^{j(phi0 - a c_j)} e^{j a p_i} exp(-a ds - k ds^2/(2 rm)), a = k dh/(sqrt(2) rm),
+        # phi0 = -k dh^2/(2 rm): the phase factors are unit-modulus and separable, so only the
+        # real magnitude is a full (n_prev x n_cur) exponential, and it is the very magnitude of
+        # the unsplit kernel (so it overflows where that one did: the guard sees the same paths).
+        a = (k * dh / (np.sqrt(2.0) * rm))[:, None]
         ds = cur_nodes[:, None, :] - prev_nodes[:, :, None]
-        kernel = np.exp(-1j * k * dh * dh / (2 * rm) - 1j * k * _C * dh * ds / rm
-                        - k * ds * ds / (2 * rm))  # fmt: skip
-        v = np.einsum("pi,pij->pj", v * prev_w, kernel)
+        magnitude = ds * (k / (2 * rm))[:, None, None]
+        magnitude += a[:, :, None]
+        magnitude *= ds
+        np.negative(magnitude, out=magnitude)
+        np.exp(magnitude, out=magnitude)
+        left = v * prev_w * np.exp(1j * a * prev_nodes)
+        right = np.exp(1j * ((-k * dh * dh / (2 * rm))[:, None] - a * cur_nodes))
+        # a complex row times a real matrix: two real batched products
+        prod = np.matmul(np.stack([left.real, left.imag], axis=1), magnitude)
+        v = (prod[:, 0] + 1j * prod[:, 1]) * right
         big = np.abs(v).max(axis=1)
         big = np.where(big > 0, big, 1.0)
         v /= big[:, None]

@@ -25,7 +25,7 @@ from .parallel import parallel_map
 from .profile import sample_profiles
 from .sampling import JIT_OPTIONS
 
-#: Most knife edges per path (each costs one 32 x 32 complex kernel per path).
+#: Most knife edges per path (each costs one 32 x 32 real exponential kernel per path).
 MAX_EDGES = 6
 
 #: A path is evaluated only if its main edge alone can bring this fraction of the receiver's
