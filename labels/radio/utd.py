@@ -68,16 +68,21 @@ def wedge_coefficient(phi, phi_i, n, wavenumber, distance_param_m, beta0, r0, rn
     r0, rn : complex reflection coefficients of face 0 (at the grazing angle ``phi_i``) and
         face n (at ``n pi - phi``)
     """
+    (d,) = wedge_coefficients(phi, phi_i, n, wavenumber, distance_param_m, beta0, [(r0, rn)])
+    return d
+
+
+def wedge_coefficients(phi, phi_i, n, wavenumber, distance_param_m, beta0, reflections):
+    """:func:`wedge_coefficient` for several pairs ``(r0, rn)`` of face reflection coefficients
+    (the soft and hard ones, say) on the same geometry: the four transition-function terms,
+    which do not depend on them, are evaluated once. Returns a list, one ``D`` per pair."""
     kl = wavenumber * np.asarray(distance_param_m, dtype=np.float64)
     bm = np.asarray(phi) - np.asarray(phi_i)
     bp = np.asarray(phi) + np.asarray(phi_i)
     pref = -np.exp(-1j * np.pi / 4) / (2 * n * np.sqrt(2 * np.pi * wavenumber) * np.sin(beta0))
-    return pref * (
-        _cot_f(+1, bm, n, kl)
-        + _cot_f(-1, bm, n, kl)
-        + r0 * _cot_f(-1, bp, n, kl)
-        + rn * _cot_f(+1, bp, n, kl)
-    )
+    incident = _cot_f(+1, bm, n, kl) + _cot_f(-1, bm, n, kl)
+    face_0, face_n = _cot_f(-1, bp, n, kl), _cot_f(+1, bp, n, kl)
+    return [pref * (incident + r0 * face_0 + rn * face_n) for r0, rn in reflections]
 
 
 def grazing_reflection(eta, grazing_rad):

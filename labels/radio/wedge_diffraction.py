@@ -27,7 +27,7 @@ from raytrace import Wedges
 
 from .common import tx_gain, unit
 from .parallel import parallel_map
-from .utd import grazing_reflection, wedge_coefficient
+from .utd import grazing_reflection, wedge_coefficients
 
 #: A candidate is traced only if its power can exceed this fraction of the receiver's power
 #: from the other mechanisms (dropping all of them changes a cell by at most 0.04 dB).
@@ -118,8 +118,9 @@ def wedge_gain(tx, rx_points, rx_idx, wedge_idx, w: Wedges, eta_of_wedge, s_of_w
     r0_s, r0_h = grazing_reflection(eta, phi_i)
     rn_s, rn_h = grazing_reflection(eta, n * np.pi - phi)
     beta0 = np.arcsin(sin_b0)
-    d_s = wedge_coefficient(phi, phi_i, n, k, dist_param, beta0, specular * r0_s, specular * rn_s)
-    d_h = wedge_coefficient(phi, phi_i, n, k, dist_param, beta0, specular * r0_h, specular * rn_h)
+    d_s, d_h = wedge_coefficients(phi, phi_i, n, k, dist_param, beta0,
+                                  [(specular * r0_s, specular * rn_s),
+                                   (specular * r0_h, specular * rn_h)])  # fmt: skip
     power_d = 0.5 * (np.abs(d_s) ** 2 + np.abs(d_h) ** 2)
     denom = np.maximum(s_in * s_out * (s_in + s_out), 1e-12)
     g = tx_gain(tx, d_in) * (lam / (4 * np.pi)) ** 2 * power_d / denom
