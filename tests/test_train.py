@@ -40,7 +40,8 @@ def test_backbones_have_the_papers_size_and_shapes(name):
     for size in (64, 128):
         m = build_model(name, 4, size)
         assert PARAM_RANGE[0] < n_params(m) < PARAM_RANGE[1], (name, size, n_params(m))
-    y = build_model(name, 4, 32)(torch.rand(2, 4, 32, 32))
+    with torch.no_grad():
+        y = build_model(name, 4, 32)(torch.rand(2, 4, 32, 32))
     assert y.shape == (2, 1, 32, 32) and 0 <= float(y.min()) and float(y.max()) <= 1
 
 
