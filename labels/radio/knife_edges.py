@@ -27,7 +27,9 @@ from scipy.special import fresnel
 
 #: Gauss-Legendre nodes per edge: 32 converge convex profiles (every edge above the chord of
 #: its neighbours) to 1e-6 dB; a concave profile needs 64 (32 gives nonsense there), which
-#: :func:`multi_edge_field` switches to by itself.
+#: :func:`multi_edge_field` switches to by itself. 64 is not enough for some concave profiles
+#: with edges centimetres apart (found among random profiles), far outside the paraxial form;
+#: the over-the-top paths never pass a concave profile (their taut string is convex).
 NODES = 32
 CONCAVE_NODES = 64
 
