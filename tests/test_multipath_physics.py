@@ -26,7 +26,8 @@ from .references import luebbers_by_hand
 HALF_PLANE_DB = 0.5
 #: Knife-edge chain against closed forms (grazing orthant probabilities, J(nu)).
 CLOSED_FORM_DB = 0.01
-#: The one-edge chain against the complex F(nu) (phase included): |A - F|.
+#: The chain's complex field against the closed forms' (phase included): |A - F(nu)| for one
+#: edge, |A - 1/(N+1)| for N equally spaced edges at grazing.
 ONE_EDGE_FIELD_ABS = 1e-6
 #: Knife-edge chain against ITU-R P.526-15 section 4.3 (two edges, principal-edge method with
 #: the Tc correction) and section 4.4 (Epstein-Peterson with the C_N correction, large nu).
@@ -151,9 +152,11 @@ def test_one_knife_edge_is_j_of_nu():
 
 @pytest.mark.parametrize("n_edges", [2, 3, 6])
 def test_equally_spaced_edges_at_grazing_give_one_over_n_plus_one(n_edges):
-    """Vogler's multiple knife edges, all at grazing and equally spaced: |A| = 1/(N+1)."""
+    """Vogler's multiple knife edges, all at grazing and equally spaced: A = 1/(N+1), a real
+    number (so the chain's overall phase is checked too)."""
     a = multi_edge_field([[5.0] * (n_edges + 1)], [[0.0] * n_edges], LAM)[0]
     assert abs(20 * np.log10(abs(a) * (n_edges + 1))) < CLOSED_FORM_DB
+    assert abs(a - 1.0 / (n_edges + 1)) < ONE_EDGE_FIELD_ABS
 
 
 def test_two_and_three_unequal_edges_at_grazing_match_the_orthant_closed_forms():

@@ -356,20 +356,24 @@ def test_exits_of_general_solids_are_cast_only_for_the_rays_the_kernel_reads(mon
     assert (full.chord[rows & entering] > 0).all()  # the cast path was taken
 
 
-def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
-    """A 2 x 2 x 20 m metal pillar (no floor): receivers beside its shadow are reached only
-    round its front-south vertical edge (4, -1), whose legs are clear (the other edges' legs
-    cross the pillar). The component equals K-P/Luebbers with the metal's Fresnel
-    coefficients, both written in the test (tests/references.py, from the papers): face 0 the
-    front face (normal -x, running +y from the edge), face n the south face, n = 1.5."""
+@pytest.mark.parametrize("material", ["metal", "concrete"])
+def test_utd_around_a_pillar_is_the_formula_applied_by_hand(material):
+    """A 2 x 2 x 20 m pillar (no floor): receivers beside its shadow are reached only round
+    its front-south vertical edge (4, -1), whose legs are clear (the other edges' legs cross
+    the pillar). The component equals K-P/Luebbers with the material's Fresnel coefficients
+    and effective roughness, both written in the test (tests/references.py, from the papers):
+    face 0 the front face (normal -x, running +y from the edge), face n the south face,
+    n = 1.5. Concrete (S = 0.3, its two faces at different grazing angles) also tells the
+    faces apart and needs the roughness factor; metal's R is about -1 on both."""
+    index = {name: i for i, name in NAMES.items()}[material]
     pillar = [[[4.0, -1.0, -10.0], [6.0, 1.0, 10.0]]]
-    scene = LabelScene(boxes_to_mesh(np.array(pillar), [1]), NAMES)
+    scene = LabelScene(boxes_to_mesh(np.array(pillar), [index]), NAMES)
     tx = Transmitter((0.0, 0.0, 1.5))
     grid = GridSpec(6.6, -1.6, 0.3, nx=3, ny=1)
     m = label_radio(scene, tx, grid, RadioConfig(image_order=0, sbr_rays=0, diffraction=True))
     assert not m.los.any()
-    metal = MATERIALS["metal"]
-    eta = metal.relative_permittivity(F_HZ)
+    chosen = MATERIALS[material]
+    eta = chosen.relative_permittivity(F_HZ)
     k = 2 * np.pi / LAM
     edge, t0, n0 = np.array([4.0, -1.0]), np.array([0.0, 1.0]), np.array([-1.0, 0.0])
     for rx in receiver_points(grid, 1.5):
@@ -379,7 +383,7 @@ def test_utd_around_a_metal_pillar_is_the_formula_applied_by_hand():
         assert np.pi + phi_i < phi < 1.5 * np.pi  # in the edge's shadow region
         s_in, s_out = np.hypot(*v_in), np.hypot(*v_out)
         dist = s_in * s_out / (s_in + s_out)
-        spec = np.sqrt(1 - metal.scattering_coefficient**2)
+        spec = np.sqrt(1 - chosen.scattering_coefficient**2)
         d_pol = luebbers_by_hand(phi, phi_i, 1.5, k, dist, eta, scale=spec)
         power = 0.5 * sum(abs(x) ** 2 for x in d_pol)
         expect = (LAM / (4 * np.pi)) ** 2 * power / (s_in * s_out * (s_in + s_out))
