@@ -27,13 +27,14 @@ from scipy.special import fresnel
 
 #: Gauss-Legendre nodes per edge: 32 converge convex profiles (every edge above the chord of
 #: its neighbours) to 1e-6 dB; a concave profile needs 64 (32 gives nonsense there), which
-#: :func:`multi_edge_field` switches to by itself. 64 is not enough for some concave profiles
-#: with edges centimetres apart (found among random profiles), far outside the paraxial form;
-#: the over-the-top paths never pass a concave profile (their taut string is convex).
+#: :func:`multi_edge_field` switches to by itself. 64 is not enough for concave profiles with
+#: steep steps between neighbours (|dh| / r above about 0.4, e.g. edges centimetres apart; found
+#: among random profiles), where the result can be wrong by many dB without tripping
+#: FIELD_MAX; the over-the-top paths never pass a concave profile (their taut string is convex).
 NODES = 32
 CONCAVE_NODES = 64
 
-#: Paths evaluated together (bounds memory at PATH_BATCH * NODES^2 complex numbers).
+#: Paths evaluated together (bounds memory at a few PATH_BATCH * NODES^2 float64 arrays).
 PATH_BATCH = 2048
 
 #: |A| above which the chain has failed (:func:`guarded_multi_edge_field`): one edge peaks at
