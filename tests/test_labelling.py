@@ -202,15 +202,16 @@ def test_light_and_heat_labels_end_to_end(dataset):
         e = f["illuminance_lux"][...]
         assert np.nanmax(e) > 10 and np.nanmin(e) >= 0
         assert json.loads(f.attrs["units_json"])["illuminance_lux"] == "lx"
+    card = card_rows("Illumination and temperature")
     for kind in ("light", "heat"):  # every map's unit and range attribute as the card has them
         with h5py.File(dataset / m["labels"][kind]["shards"][0]["file"], "r") as f:
             units = json.loads(f.attrs["units_json"])
-            for name, (dtype, unit, attrs) in card_rows("Illumination and temperature").items():
+            for name, (dtype, unit, attrs) in card.items():
                 if name in units and dtype.startswith("float"):  # (masks: "0/1", "bool (uint8)")
                     assert f[name].dtype == dtype and unit.split(",")[0] in units[name], name
                     for attr, value in attrs:
                         assert f.attrs[attr] == float(value), (name, attr)
-            assert set(units) <= set(card_rows("Illumination and temperature")), units
+            assert set(units) <= set(card), units
     bad = run("label", dataset, "--labels", "light", "--tx", "corner")
     assert bad.exit_code == 2 and "--tx: applies to radio labels" in bad.output
     bad = run("label", dataset, "--labels", "heat", "--name", "h2", "sources_frac=[[1.5, 0.5]]")
