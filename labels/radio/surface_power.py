@@ -20,16 +20,16 @@ def slab_power_tabulated(tables, m, thickness, cos_theta, wavenumber):
     ``T = (1 - R'^2) e^{-jq} / (1 - R'^2 e^{-j2q})``, ``q = k d sqrt(eta - sin^2 theta)``.
 
     The parts that depend on the angle alone (``sqrt(eta - sin^2)``, the interface
-    coefficients ``R'_TE``, ``R'_TM``) are interpolated linearly in ``tables[m]`` (3, n) over
+    coefficients ``R'_TE``, ``R'_TM``) are interpolated linearly in ``tables[m]`` (n, 3) over
     ``cos(theta)`` in [0, 1] (labels.radio.surfaces.slab_table), and only powers are needed,
     so ``|a / b|^2 = |a|^2 / |b|^2``: one real exponential (and, unless the slab is thick, one
     sine/cosine pair) per call, no complex square root, exponential or division."""
     c = min(max(cos_theta, 0.0), 1.0)
-    n = tables.shape[2]
+    n = tables.shape[1]
     x = c * (n - 1)
     i = min(int(x), n - 2)
     f = x - i
-    root = tables[m, 0, i] + f * (tables[m, 0, i + 1] - tables[m, 0, i])
+    root = tables[m, i, 0] + f * (tables[m, i + 1, 0] - tables[m, i, 0])
     qi = max(wavenumber * thickness * root.imag, -350.0)  # metal-thick slabs give 0, not NaN
     e1_pow = math.exp(2.0 * qi)  # |exp(-j q)|^2
     # thick: the echo off the far face changes |R|^2 by under 1e-12, so no phase is needed
@@ -46,7 +46,7 @@ def slab_power_tabulated(tables, m, thickness, cos_theta, wavenumber):
     r_pow = 0.0
     t_pow = 0.0
     for pol in range(1, 3):
-        r = tables[m, pol, i] + f * (tables[m, pol, i + 1] - tables[m, pol, i])
+        r = tables[m, i, pol] + f * (tables[m, i + 1, pol] - tables[m, i, pol])
         rr = r * r
         one_rr = 1.0 - rr
         one_rr_pow = one_rr.real * one_rr.real + one_rr.imag * one_rr.imag

@@ -35,10 +35,10 @@ class SurfaceTable:
     opaque : (nm,) bool, materials that transmit nothing (conductivity >= PEC_CONDUCTIVITY)
     reflection_table : (nm, REFLECTION_TABLE_SIZE) float64
         Unpolarised half-space |R|^2 against ``cos(theta)`` (opaque materials).
-    slab_table : (nm, 3, SLAB_TABLE_SIZE) complex128
+    slab_table : (nm, SLAB_TABLE_SIZE, 3) complex128
         Against ``cos(theta)``: ``sqrt(eta - sin^2 theta)`` (the decaying branch) and the
         interface reflection coefficients ``R'_TE``, ``R'_TM`` of ITU-R P.2040-3 eqs. (31)
-        (see :func:`slab_table`).
+        (see :func:`slab_table`); the three side by side, as a ray reads them together.
     box_lo, box_hi : (ns, 3) float64, solid bounds in the caster's local frame
     is_box : (ns,) bool, solids that are their bounding box (exits without a cast)
     frequency_hz : float
@@ -105,10 +105,10 @@ def surface_table(scene, frequency_hz: float, scattering_override=None) -> Surfa
 
 
 def slab_table(eta: complex, size: int = SLAB_TABLE_SIZE) -> np.ndarray:
-    """(3, size) complex128 over ``cos(theta)`` in [0, 1]: ``root = sqrt(eta - sin^2 theta)``
+    """(size, 3) complex128 over ``cos(theta)`` in [0, 1]: ``root = sqrt(eta - sin^2 theta)``
     (imaginary part <= 0: the wave decays into the slab), ``R'_TE = (cos - root) / (cos +
     root)`` and ``R'_TM = (eta cos - root) / (eta cos + root)``."""
     c = np.linspace(0.0, 1.0, size)
     root = np.sqrt(complex(eta) - (1.0 - c * c) + 0j)
     root = np.where(root.imag > 0, -root, root)
-    return np.stack([root, (c - root) / (c + root), (eta * c - root) / (eta * c + root)])
+    return np.stack([root, (c - root) / (c + root), (eta * c - root) / (eta * c + root)], axis=1)
