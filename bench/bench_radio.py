@@ -3,17 +3,19 @@
 For each resolution, labels one default warehouse scene (corner transmitter) with the default
 model, recording every ray batch the labeller hands to Embree (first hits, local-frame casts,
 occlusion queries); then casts exactly those batches again with the bare embreex calls on the
-same scene. ``throughput ratio`` = raw Embree time / labeller time = (rays per second inside
-the labeller) / (raw embreex rays per second); 1.0 would mean zero work outside Embree. Also
-prints the time of each stage, the time without the channel maps (``channel=False``, in
-pairs with the default runs, ABBA order; the cost is the median over the pairs of the pair's
-ratio, with the range), the map time on 2 threads (the same map: threads share its
-Monte-Carlo chunks, plane-image sequences and diffraction blocks; one 2-thread map after each
-pair, the speed-up the median over the rounds of the pair's one-thread map over it, with each
-threaded stage's own speed-up), the Monte-Carlo noise between two seeds over the valid cells
-without line of sight (median and 95th percentile of |difference|), and the cost of the
-Monte-Carlo part against the rest. Timings on shared machines are noisy: compare the ratios
-measured in one run.
+same scene. ``throughput ratio`` = raw Embree time / labeller time = (rays per second inside the
+labeller) / (raw embreex rays per second); 1.0 would mean zero work outside Embree. Also prints
+the time of each stage, the time without the channel maps (``channel=False``, in pairs with the
+default runs, ABBA order; the cost is the median over the pairs of the pair's ratio, with the
+range), the map time on 2 threads (the same map: threads share its Monte-Carlo chunks,
+plane-image sequences and diffraction blocks; one 2-thread map after each pair, the speed-up the
+median over the rounds of the pair's one-thread map over it, with each threaded stage's own
+speed-up), the Monte-Carlo noise between two seeds over the valid cells without line of sight
+(median and 95th percentile of |difference|), where that noise comes from (a third map with the
+first seed that changes only the final gather's random stream: the gather's share; the rest is
+the forward rays'; and the noise of the open cells and of those under cover, whose upward
+clearance is below half the receiver slab), and the cost of the Monte-Carlo part against the
+rest. Timings on shared machines are noisy: compare the ratios measured in one run.
 
     python bench/bench_radio.py [--resolutions 128 256] [--repeat 2]
 """
@@ -26,7 +28,10 @@ import time
 
 import numpy as np
 
+from labels.geometry import receiver_points
 from labels.radio import RadioConfig, Transmitter, label_radio
+from labels.radio.local_mean import upward_clearance_m
+from labels.radio.receiver_plane import RX_SLAB_CELLS
 from warehouse_gen.config import DatasetConfig, RenderConfig
 from warehouse_gen.generation import sequence_spec
 from warehouse_gen.labelscene import label_scene
@@ -139,8 +144,18 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
         t_label = time.perf_counter() - t0
     t_raw = rec.replay()
     other = label_radio(scene, tx, grid, config, rng=np.random.default_rng(2), threads=2)
+    with other_gather_stream(np.random.default_rng(3)):
+        regathered = label_radio(scene, tx, grid, config, rng=np.random.default_rng(1), threads=2)
     nlos = m.valid & ~m.los
     diff = np.abs(m.path_gain_db[nlos] - other.path_gain_db[nlos])
+    clearance = upward_clearance_m(scene.caster, receiver_points(grid, config.rx_height_m),
+                                   m.valid.ravel()).reshape(grid.shape)  # fmt: skip
+    covered = np.nan_to_num(clearance, nan=np.inf) < 0.5 * RX_SLAB_CELLS * grid.cell_size_m
+
+    def noise(a, b, cells):
+        d = np.abs(a.path_gain_db[cells] - b.path_gain_db[cells])
+        return float(np.median(d)), float(np.percentile(d, 95)), int(cells.sum())
+
     return {
         "resolution": resolution,
         "seconds_per_map": float(np.median(wall)),
@@ -160,7 +175,31 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
         "nlos_seed_median_db": float(np.median(diff)),
         "nlos_seed_p95_db": float(np.percentile(diff, 95)),
         "finite": bool(np.isfinite(m.path_gain_db[m.valid]).all()),
+        "noise_gather_only_db": noise(m, regathered, nlos),
+        "noise_open_db": noise(m, other, nlos & ~covered),
+        "noise_covered_db": noise(m, other, nlos & covered),
     }
+
+
+class other_gather_stream:
+    """Within the block, the final gather draws from ``rng`` instead of the map's own stream:
+    a map that differs from the one with the same seed only by the gather's noise."""
+
+    def __init__(self, rng):
+        import labels.radio.multipath as multipath
+
+        self.module, self.rng = multipath, rng
+        self.inner = multipath.gather_diffuse
+
+    def __enter__(self):
+        def gather(caster, surfaces, photons, points, config, rng, threads=1):
+            return self.inner(caster, surfaces, photons, points, config, self.rng, threads)
+
+        self.module.gather_diffuse = gather
+        return self
+
+    def __exit__(self, *exc):
+        self.module.gather_diffuse = self.inner
 
 
 def main():
@@ -186,6 +225,10 @@ def main():
               f"{r['rays']:<10d} {r['labeller_mrays_s']:12.2f}  {r['raw_mrays_s']:5.2f}  "
               f"{r['throughput_ratio']:5.2f}  {r['nlos_seed_median_db']:.2f} / "
               f"{r['nlos_seed_p95_db']:.2f}  finite={r['finite']}")  # fmt: skip
+        g, o, c = r["noise_gather_only_db"], r["noise_open_db"], r["noise_covered_db"]
+        print(f"     NLOS seed noise, median / p95 dB: the final gather's stream alone {g[0]:.2f} / "
+              f"{g[1]:.2f}; open cells {o[0]:.2f} / {o[1]:.2f} ({o[2]}), cells under cover "
+              f"{c[0]:.2f} / {c[1]:.2f} ({c[2]})")  # fmt: skip
         lo, hi = r["channel_cost_range"]
         print(f"     without the channel maps {r['seconds_without_channel']:.2f} s/map: the "
               f"channel maps add {100 * r['channel_cost']:.0f} % (median of {args.repeat} "
