@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from labels.geometry import receiver_points
+from labels import receiver_points
 from labels.radio import RadioConfig, Transmitter, label_radio
 from labels.radio.local_mean import upward_clearance_m
 from labels.radio.receiver_plane import RX_SLAB_CELLS

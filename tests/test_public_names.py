@@ -46,6 +46,7 @@ WHITE_BOX = {
     "tests/test_exit_codes.py": "writes the example scan",
     "tests/test_cli.py": "reads the presets file as the command does",
     "bench/bench_sionna.py": "whgen's local mean and receiver slab applied to Sionna's maps",
+    "bench/bench_radio.py": "the receiver slab's cover and the final gather's own stream",
     "bench/plot_crosscheck.py": "the same local mean",
     "bench/bench_scenes.py": "the depth conversion it times",
 }
