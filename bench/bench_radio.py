@@ -17,7 +17,7 @@ the forward rays'; and the noise of the open cells and of those under cover, who
 clearance is below half the receiver slab), and the cost of the Monte-Carlo part against the
 rest. Timings on shared machines are noisy: compare the ratios measured in one run.
 
-    python bench/bench_radio.py [--resolutions 128 256] [--repeat 2]
+    python bench/bench_radio.py [--resolutions 128 256] [--repeat 2] [--sbr-rays N] [--gather-rays K]
 """
 
 from __future__ import annotations
@@ -208,14 +208,18 @@ def main():
     ap.add_argument("--repeat", type=int, default=2, help="pairs of maps with and without the "
                     "channel maps (>= 1)")  # fmt: skip
     ap.add_argument("--sbr-rays", type=int, default=RadioConfig().sbr_rays)
+    ap.add_argument("--gather-rays", type=int, default=RadioConfig().gather_rays)
     args = ap.parse_args()
     if args.repeat < 1:
         ap.error(f"--repeat must be at least 1, got {args.repeat}")
-    config = RadioConfig(sbr_rays=args.sbr_rays)
+    try:
+        config = RadioConfig(sbr_rays=args.sbr_rays, gather_rays=args.gather_rays)
+    except ValueError as e:  # the config's own message names the key and the range
+        ap.error(str(e))
     times = timed_stages()
     print(f"whgen radio benchmark: default warehouse, corner tx, default model (max_depth "
-          f"{config.max_depth}, {config.sbr_rays} rays, per-material S, diffraction, channel "
-          f"maps), one process")  # fmt: skip
+          f"{config.max_depth}, {config.sbr_rays} rays, {config.gather_rays} gather rays, "
+          f"per-material S, diffraction, channel maps), one process")  # fmt: skip
     print(
         "res  s/map  s/map(2 thr)  rays       Mrays/s label  raw   ratio  NLOS seed median/p95 dB"
     )
