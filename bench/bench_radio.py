@@ -23,6 +23,7 @@ rest. Timings on shared machines are noisy: compare the ratios measured in one r
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import time
 
@@ -181,25 +182,22 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
     }
 
 
-class other_gather_stream:
+@contextlib.contextmanager
+def other_gather_stream(rng):
     """Within the block, the final gather draws from ``rng`` instead of the map's own stream:
     a map that differs from the one with the same seed only by the gather's noise."""
+    import labels.radio.multipath as multipath
 
-    def __init__(self, rng):
-        import labels.radio.multipath as multipath
+    inner = multipath.gather_diffuse
 
-        self.module, self.rng = multipath, rng
-        self.inner = multipath.gather_diffuse
+    def gather(caster, surfaces, photons, points, config, _own_rng, threads=1):
+        return inner(caster, surfaces, photons, points, config, rng, threads)
 
-    def __enter__(self):
-        def gather(caster, surfaces, photons, points, config, rng, threads=1):
-            return self.inner(caster, surfaces, photons, points, config, self.rng, threads)
-
-        self.module.gather_diffuse = gather
-        return self
-
-    def __exit__(self, *exc):
-        self.module.gather_diffuse = self.inner
+    multipath.gather_diffuse = gather
+    try:
+        yield
+    finally:
+        multipath.gather_diffuse = inner
 
 
 def main():
