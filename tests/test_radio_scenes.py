@@ -4,7 +4,8 @@ Tolerances:
 - METAL_BELOW_DB: a metal box must lower the receivers behind it by at least this much.
 - SEED_MEDIAN_TOL_DB, SEED_P95_TOL_DB: median and 95th percentile of the change of the default
   map between two Monte-Carlo seeds over the valid cells without line of sight (issue 12's
-  noise target; bench/bench_radio.py measures the same cells: 0.43 / 2.86 dB).
+  noise target; bench/bench_radio.py measures the same cells: 0.43 / 2.86 dB and 0.42 / 2.73
+  dB on two machines whose Embree kernels differ).
 - BACKEND_TOL_DB: Embree vs the numpy reference caster on the same label.
 - TX_SUM_TOL_DB: two transmitters against the power sum of each alone.
 - COMPONENT_SUM_TOL_DB: the path gain against the power sum of its six components (float32

@@ -46,7 +46,7 @@ from .surfaces import SurfaceTable
 #: casts 14.2 M rays for a NLOS noise of 0.44 / 2.81 dB (median / p95), 0.05 / 0.5 casts 11.1 M
 #: for 0.46 / 2.75 dB, 0.1 / 0.5 10.6 M for 0.48 / 3.07 dB; the median map moves by under
 #: 0.1 dB. (The model has changed since: bench/bench_radio.py now gives 11.6 M casts and
-#: 0.43 / 2.86 dB at 0.05 / 0.5.)
+#: 0.42-0.43 / 2.73-2.86 dB at 0.05 / 0.5, on two machines whose Embree kernels differ.)
 ROULETTE_WEIGHT = 0.05
 ROULETTE_SURVIVAL = 0.5
 
