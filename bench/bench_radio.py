@@ -32,7 +32,7 @@ import numpy as np
 from labels import receiver_points
 from labels.radio import RadioConfig, Transmitter, label_radio
 from labels.radio.local_mean import upward_clearance_m
-from labels.radio.receiver_plane import RX_SLAB_CELLS
+from labels.radio.receiver_plane import under_cover
 from warehouse_gen.config import DatasetConfig, RenderConfig
 from warehouse_gen.generation import sequence_spec
 from warehouse_gen.labelscene import label_scene
@@ -151,7 +151,7 @@ def bench(resolution: int, repeat: int, config: RadioConfig, times: dict) -> dic
     diff = np.abs(m.path_gain_db[nlos] - other.path_gain_db[nlos])
     clearance = upward_clearance_m(scene.caster, receiver_points(grid, config.rx_height_m),
                                    m.valid.ravel()).reshape(grid.shape)  # fmt: skip
-    covered = np.nan_to_num(clearance, nan=np.inf) < 0.5 * RX_SLAB_CELLS * grid.cell_size_m
+    covered = under_cover(clearance, grid.cell_size_m)
 
     def noise(a, b, cells):
         d = np.abs(a.path_gain_db[cells] - b.path_gain_db[cells])

@@ -182,7 +182,7 @@ def compare(whgen_map, pg_sionna, centers, grid, regions=(), clearance=None, poo
     pooled over whgen's own local-mean window (labels.radio.local_mean, the same neighbours,
     a cell Sionna's rays missed counting as 0), so both sides are the same local mean."""
     from labels.radio.local_mean import local_mean
-    from labels.radio.receiver_plane import RX_SLAB_CELLS
+    from labels.radio.receiver_plane import under_cover
 
     x, y = grid.cell_centers_m()
     if not (
@@ -208,8 +208,7 @@ def compare(whgen_map, pg_sionna, centers, grid, regions=(), clearance=None, poo
     nlos = both & ~whgen_map.los
     groups = [("all", both), ("los", both & whgen_map.los), ("nlos", nlos)]
     if clearance is not None:
-        covered = np.nan_to_num(clearance, nan=np.inf) < 0.5 * RX_SLAB_CELLS * grid.cell_size_m
-        covered = covered.reshape(grid.shape)
+        covered = under_cover(clearance, grid.cell_size_m).reshape(grid.shape)
         groups += [("nlos_open", nlos & ~covered), ("nlos_under_goods", nlos & covered)]
     for name, sel in groups:
         out[name] = _stats(diff[sel])

@@ -31,6 +31,13 @@ PIECE_CELLS = 0.5
 ESCAPE_LENGTH_M = 1e4
 
 
+def under_cover(clearance_m, cell_size_m: float) -> np.ndarray:
+    """Receivers whose upward clearance (metres, NaN where not valid) is below half the slab:
+    part of their slab lies inside what covers them, so their estimate is the mean over its
+    free part below (the benchmarks report these cells apart)."""
+    return np.nan_to_num(clearance_m, nan=np.inf) < 0.5 * RX_SLAB_CELLS * cell_size_m
+
+
 class ReceiverSlab:
     """Running sums of the power rays carry through each receiver cell.
 
